@@ -12,8 +12,9 @@ cases of a flutter clearance:
    (:func:`jaxelastic.sweep.run.run_sweep`, configurations x Mach, matched points or fixed
    density);
 4. the flutter-sensitive cases identified: margin ``V_f,EAS / V_ref`` below ``margin``
-   (default 1.15), damping inside the envelope above ``g_threshold``, or an onset the
-   tabulated-GAF refinement could not confirm (:func:`flag`);
+   (default 1.15), damping inside the envelope above ``g_threshold``, an onset the
+   tabulated-GAF refinement could not confirm, or a path already unstable at its first point
+   (:func:`flag`, :func:`status`);
 5. incremental store GAFs of the stores involved in the sensitive cases
    (:func:`jaxelastic.models.fighter_system.store_increment`: clean mesh plus one store's pylon
    and body plates, minus the clean mesh, in the basis of Eq. 8);
@@ -140,12 +141,30 @@ class Options:
                           self.n_points)
 
 
+STATUSES = ("cleared", "onset", "unconfirmed", "unstable at start")
+
+
+def status(found, converged, unstable_start) -> np.ndarray:
+    """The status of (configuration, condition) results (arrays of any one shape) as strings
+    of :data:`STATUSES`: ``"unstable at start"`` where a root's damping is already
+    ``>= DETECTION_TOL`` at the path's first point (whatever else the path shows: a later
+    onset on another branch keeps its speed and margin, the status says the path never was
+    stable), else ``"onset"`` (found and confirmed), ``"unconfirmed"`` (found, the Newton
+    refinement not confirmed) or ``"cleared"`` (no onset below the path's end)."""
+    found, conv, start = (np.asarray(x) > 0 for x in (found, converged, unstable_start))
+    return np.where(start, STATUSES[3], np.where(~found, STATUSES[0],
+                                                 np.where(conv, STATUSES[1], STATUSES[2])))
+
+
 def flag(results: dict, margin: float, g_threshold: float) -> np.ndarray:
-    """Step 4: ``(n,)`` True for a flutter-sensitive configuration (any condition)."""
+    """Step 4: ``(n,)`` True for a flutter-sensitive configuration (any condition): margin
+    below ``margin``, damping in the envelope above ``g_threshold``, an unconfirmed onset, or
+    a path unstable at its first point (``unstable_start``)."""
     low = results["margin"] < margin
     damped = results["g_envelope"] > g_threshold
     unconfirmed = (results["found"] > 0) & (results["converged"] == 0)
-    return np.any(low | damped | unconfirmed, axis=1)
+    start = results["unstable_start"] > 0
+    return np.any(low | damped | unconfirmed | start, axis=1)
 
 
 def rank(names: Sequence[str], results: dict, conds: Sequence[Condition], rows: np.ndarray,
@@ -167,6 +186,9 @@ def rank(names: Sequence[str], results: dict, conds: Sequence[Condition], rows: 
                         frequency_hz=float(results["frequency_hz"][i, c]) if found else None,
                         margin=float(results["margin"][i, c]), found=found,
                         converged=bool(results["converged"][i, c]),
+                        unstable_start=bool(results["unstable_start"][i, c]),
+                        status=str(status(results["found"][i, c], results["converged"][i, c],
+                                          results["unstable_start"][i, c])),
                         g_envelope=float(results["g_envelope"][i, c])))
     return out
 

@@ -17,7 +17,9 @@ docs/clearance.md); the sweep's method is part of the store's identity, so ``--r
 a store written with another.
 
 ``--json`` prints ``{"configurations": N, "mach": [...], "elapsed_s": ..., "sweep_method",
-"repeat_method", "critical": [{"name", "mach", "speed", "frequency_hz", "margin"}, ...]}``.
+"repeat_method", "critical": [{"name", "mach", "speed", "frequency_hz", "margin", "status"},
+...]}``; ``status`` is one of :data:`jaxelastic.sweep.clearance.STATUSES` ("unstable at start":
+a root already unstable at the path's first point).
 A progress bar is drawn on stderr when stdout is a terminal and ``--json`` is off. Exit codes:
 0 done, 1 a critical case whose onset did not converge, 2 bad input.
 """
@@ -140,16 +142,19 @@ def run_clearance(args: argparse.Namespace) -> int:
                 hit = bool(res["found"][j, k])
                 c[step] = dict(margin=float(res["margin"][j, k]), found=hit,
                                converged=bool(res["converged"][j, k]),
+                               status=str(cl.status(hit, res["converged"][j, k],
+                                                    res["unstable_start"][j, k])),
                                speed=float(res["speed"][j, k]) if hit else None,
                                frequency_hz=float(res["frequency_hz"][j, k]) if hit else None)
         last = "store_aero" if "store_aero" in steps else "confirmed"
         for c in critical:  # the top-level figures are the final step's (step 7 ranks them)
             c["sweep"] = {q: c[q] for q in ("margin", "speed", "eas", "frequency_hz", "found",
-                                            "converged", "g_envelope")}
+                                            "converged", "status", "g_envelope")}
             c.update({q: c[last][q] for q in ("margin", "speed", "frequency_hz", "found",
-                                              "converged")})
+                                              "converged", "status")})
             c.pop("eas")
             c.pop("g_envelope")
+            c.pop("unstable_start")
         critical.sort(key=lambda c: c["margin"])
     elapsed = time.perf_counter() - t0
     doc = {"configurations": len(configs), "mach": list(options.machs),
@@ -159,48 +164,57 @@ def run_clearance(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(doc))
     else:
-        print(_table(doc, labels, int(flagged.sum()), out, db.source))
+        print(_table(doc, labels, int(flagged.sum()), out, db.source,
+                     int(np.any(results["unstable_start"] > 0, axis=1).sum())))
     return 0 if all(c["converged"] for c in critical) else 1
 
 
-def _table(doc: dict, labels: list, n_flagged: int, out: str, source: str) -> str:
+def _table(doc: dict, labels: list, n_flagged: int, out: str, source: str,
+           n_start: int = 0) -> str:
     lines = [f"store flutter clearance: {doc['configurations']} configurations x "
              f"{len(labels)} conditions ({', '.join(labels)}), {doc['elapsed_s']:.1f} s; "
              f"aerodynamics: {source}; flutter method: sweep {doc['sweep_method']}, repeat "
              f"{doc['repeat_method']}",
-             f"{n_flagged} flutter-sensitive configurations; most critical:",
+             f"{n_flagged} flutter-sensitive configurations ({n_start} with a condition "
+             "unstable at the path's first point); most critical:",
              "margins V_f/V_D: sweep (step 3), confirmed with the case's own fit, with store "
              "aerodynamics (step 6); V_f and f of the last",
              f"{'configuration':<58}{'Mach':>5}{'V_f m/s':>9}{'f Hz':>7}{'sweep':>8}"
-             f"{'confirmed':>10}{'+store aero':>12}"]
+             f"{'confirmed':>10}{'+store aero':>12}  status"]
     for c in doc["critical"]:
         v = "-" if c["speed"] is None else f"{c['speed']:.1f}"
         f = "-" if c["frequency_hz"] is None else f"{c['frequency_hz']:.2f}"
         cf, sa, sw = c.get("confirmed"), c.get("store_aero"), c.get("sweep", c)
         lines.append(f"{c['name']:<58}{c['mach']:>5.2f}{v:>9}{f:>7}{sw['margin']:>8.3f}"
                      + (f"{cf['margin']:>10.3f}" if cf else f"{'':>10}")
-                     + (f"{sa['margin']:>12.3f}" if sa else f"{'':>12}"))
+                     + (f"{sa['margin']:>12.3f}" if sa else f"{'':>12}")
+                     + f"  {c.get('status', '')}")
     lines.append(f"report: {out}")
     return "\n".join(lines)
 
 
 def _write_report(out, results, conds, labels, flagged, doc, options, db, critical) -> None:
+    from jaxelastic.sweep import clearance as cl
     from jaxelastic.sweep import report
 
     with open(os.path.join(out, "summary.csv"), "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["name", "condition", "mach", "found", "converged", "speed_m_s", "eas_m_s",
-                    "density_kg_m3", "frequency_hz", "margin", "g_envelope", "flagged"])
+                    "density_kg_m3", "frequency_hz", "margin", "g_envelope",
+                    "unstable_start", "status", "flagged"])
+        st = cl.status(results["found"], results["converged"], results["unstable_start"])
         for i, name in enumerate(results["name"]):
             for c, lab in enumerate(labels):
                 w.writerow([name, lab, conds[c].mach, int(results["found"][i, c]),
                             int(results["converged"][i, c])] +
                            [f"{results[q][i, c]:.10g}" for q in
                             ("speed", "eas", "density", "frequency_hz", "margin", "g_envelope")]
-                           + [int(flagged[i])])
+                           + [int(results["unstable_start"][i, c]), st[i, c], int(flagged[i])])
     summary = dict(doc, conditions=labels, aerodynamics=db.source, catalog=db.catalog.source,
                    margin_required=options.margin, g_threshold=options.g_threshold,
-                   flagged=[str(n) for n in results["name"][flagged]])
+                   flagged=[str(n) for n in results["name"][flagged]],
+                   unstable_at_start=[str(n) for n in results["name"][
+                       np.any(results["unstable_start"] > 0, axis=1)]])
     with open(os.path.join(out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=1)
     report.plots(out, results, labels, options.margin, critical, db.configs.stations,

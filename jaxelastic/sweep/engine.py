@@ -21,8 +21,13 @@ Per configuration (an integer catalog index per station):
    (:func:`jaxelastic.ase.state_space`, states ``(xi, xi', x_a)``) at every point of the condition's path (:mod:`jaxelastic.sweep.envelope`); the damping of
    the least stable oscillatory root, ``g_max(t) = max 2 Re s / Im s`` over roots with
    ``Im s > 2 pi f_min`` (rigid-body and aerodynamic-lag roots are non-oscillatory or slower);
-4. the onset: the first grid interval where ``g_max`` rises through 0, bisected, then refined
-   by Newton's method on the *tabulated* harmonic flutter equation
+4. the onset, per branch: the roots followed from grid point to grid point
+   (:func:`track_roots`: one-to-one assignment to the branches' linearly extrapolated
+   positions), the first grid interval where the damping of ANY branch rises through
+   ``DETECTION_TOL`` (:func:`first_rise`), whatever the other branches do there: one may be
+   already slightly unstable (a nearly neutral store mode, ``g ~ 1e-5`` from the path's first
+   point on), one may restabilise in the same interval. That interval is bisected on that
+   branch, then refined by Newton's method on the *tabulated* harmonic flutter equation
    ``(-omega^2 I + (1 + i g) diag(omega_j^2) - q(t) X_A^T Q_AA(omega b / V(t)) X_A) x = 0`` in
    ``(t, omega)`` (:func:`~jaxelastic.flutter.newton.null_newton`), so the flutter point is
    that of the tabulated GAF to 1e-12, the same for the p-k, g and k methods (DESIGN.md),
@@ -30,10 +35,19 @@ Per configuration (an integer catalog index per station):
    path's first point (the trivial root of zero dynamic pressure) or not finite is not
    confirmed: the screen's onset is reported, ``converged`` false;
 5. the least damping inside the envelope: the largest ``g_max`` at grid points up to the
-   reference speed.
+   reference speed; and ``unstable_start``: ``g_max >= DETECTION_TOL`` at the path's first
+   point (the path never is stable: the status "unstable at start",
+   :func:`jaxelastic.sweep.clearance.status`; without a later onset its margin is that of
+   the first point, not of the path's end).
 
-No tracking is needed: the clearance question is the lowest speed at which any root goes
-unstable, and ``g_max(t)`` is continuous in ``t``.
+Until the per-branch rule the onset was the first rise of ``g_max`` itself through the
+tolerance, which a root already above it at the first point hides for the whole path: on
+``S1=tank_full,S2=tank_half,S3=tank_full,S4=heavy_missile`` at Mach 0.9 (default job) a store
+mode at ``g = 1.9e-5`` there, ``1e-4`` through the envelope, hid a 4.19 Hz onset at 1.098
+``V_ref`` ("not found, margin 1.30" before). The number of roots with ``g >= tol`` is
+identity-free, but it misses an onset in an interval where another branch restabilises; the
+one-to-one matching sees every increase of that count as a branch's rise, and the
+extrapolation keeps two branches that cross in frequency apart.
 
 Method of step 3 (:data:`METHODS`, ``SweepModel.method``): the roots on the path grid come from
 
@@ -49,9 +63,9 @@ Method of step 3 (:data:`METHODS`, ``SweepModel.method``): the roots on the path
   (:func:`jaxelastic.flutter.pk.initial_roots`, k iterated to consistency, polished by
   Newton), two modes that picked the same root separated (:func:`pk_roots_at`), for ``"g"`` the g-method's reduced-frequency sweep
   (:func:`jaxelastic.flutter.g.roots_at_speed`). The onset interval is not bisected (each
-  bisection would be a full solve): Newton starts from the zero of ``g_max`` interpolated
-  linearly between the two grid points, at the frequency and eigenvector of the least damped
-  root of the upper point.
+  bisection would be a full solve): Newton starts from the zero of the rising branch's damping
+  interpolated linearly between the two grid points, at that branch's frequency and
+  eigenvector at the upper point.
 
 Steps 4-5 (refinement on the tabulated harmonic equation, acceptance window, outputs) are the
 same code for all three, so a confirmed onset is the same flutter point whichever method found
@@ -91,7 +105,7 @@ from jaxelastic.tabulated import cubic_spline
 BISECTIONS = 30  # halvings of the onset interval before Newton (2^-30 of a grid step)
 NEWTON_WINDOW = 4  # grid intervals a refined onset may lie from the fit's
 QUANTITIES = ("found", "converged", "speed", "eas", "density", "frequency_hz", "k",
-              "margin", "g_envelope")
+              "margin", "g_envelope", "unstable_start")
 METHODS = (STATE_SPACE, "g", "pk")  # the flutter method of the sweep and of the repeat
 DEFAULT_METHOD = STATE_SPACE
 FIT_WEIGHTS = ("physical", "uniform")  # least-squares weights of the minimum-state fits
@@ -281,6 +295,61 @@ def _oscillatory_damping(s: Array, f_min: Array) -> Array:
     return jnp.where(osc, 2 * jnp.real(s) / jnp.where(osc, jnp.imag(s), 1.0), -G_REAL)
 
 
+def track_roots(s: Array) -> Array:
+    """``(n_points, m)`` int: the permutation of each grid point's roots ``s (n_points, m)``
+    (complex, in any order) that follows the branches along the path, so that
+    ``take_along_axis(s, perm, axis=1)[:, b]`` is one branch.
+
+    At point ``p`` the roots are assigned to the branches' predicted positions, the linear
+    extrapolation ``2 s_b(p-1) - s_b(p-2)`` (``s_b(0)`` at ``p = 1``), greedily by distance
+    in the complex plane: the closest (prediction, root) pair first, then the closest among
+    the rest, ``m`` times (``O(m^3)`` per point, no Python loop: ``lax.scan`` over the points,
+    ``lax.fori_loop`` over the pairs). The extrapolation follows two branches that cross in
+    frequency between grid points (nearest-root matching without it swaps them when their
+    dampings are close, making a branch that was already unstable look newly unstable); the
+    assignment is one-to-one, so an increase in the number of roots with ``g >= tol``
+    always shows as a branch rising through ``tol``. The roots' order at the first point is
+    kept.
+    """
+    m = s.shape[1]
+
+    def assign(pred, cand):
+        D = jnp.abs(pred[:, None] - cand[None, :])
+
+        def pick(_, c):
+            D, perm = c
+            r, q = jnp.unravel_index(jnp.argmin(D), D.shape)
+            return D.at[r, :].set(jnp.inf).at[:, q].set(jnp.inf), perm.at[r].set(q)
+
+        return lax.fori_loop(0, m, pick, (D, jnp.zeros(m, dtype=int)))[1]
+
+    def step(carry, cand):
+        prev, prev2, first = carry
+        pred = jnp.where(first, prev, 2 * prev - prev2)
+        perm = assign(pred, cand)
+        cur = cand[perm]
+        return (cur, prev, jnp.array(False)), perm
+
+    _, perms = lax.scan(step, (s[0], s[0], jnp.array(True)), s[1:])
+    return jnp.concatenate([jnp.arange(m)[None, :], perms])
+
+
+def first_rise(g: Array, tol: float) -> tuple[Array, Array, Array]:
+    """``(i, b, found)``: the first grid interval ``[i, i + 1]`` in which the damping of a
+    branch, ``g (n_points, m)`` (columns followed by :func:`track_roots`), rises through
+    ``tol`` (``g[i, b] < tol <= g[i + 1, b]``), the branch ``b`` that does (of several, the one
+    whose linearly interpolated crossing is first), and whether there is one (else ``i = b =
+    0``). Identity of a branch matters only inside the interval: any other branch may already
+    be unstable, or restabilise in the same interval."""
+    lo, hi = g[:-1], g[1:]
+    rise = (lo < tol) & (hi >= tol)
+    any_rise = jnp.any(rise, axis=1)
+    found = jnp.any(any_rise)
+    i = jnp.argmax(any_rise)
+    frac = jnp.where(rise[i], (tol - lo[i]) / jnp.where(rise[i], hi[i] - lo[i], 1.0), jnp.inf)
+    return i, jnp.argmin(frac), found
+
+
 def project_on_modes(XA: Array, Q: Array, fit: RationalFit | None) -> tuple[Array, RationalFit | None]:
     """The aircraft GAF ``Q (n_k, n_A, n_A)`` and its fit projected on coupled modes whose
     aircraft rows are ``XA (n_A, n)``: ``X_A^T Q X_A``, ``A_i -> X_A^T A_i X_A``,
@@ -299,12 +368,15 @@ def evaluate_configuration(model: SweepModel, indices: Array) -> dict[str, Array
         indices: ``(n_stations,)`` int, catalog index per station.
 
     Returns:
-        dict of ``(n_c,)`` arrays: ``found`` (an onset below the path's end), ``converged``
+        dict of ``(n_c,)`` arrays: ``found`` (a branch's damping rises through
+        ``DETECTION_TOL`` below the path's end, module doc step 4), ``converged``
         (the Newton refinement met 1e-12), ``speed`` [m/s TAS], ``eas`` [m/s],
         ``density`` [kg/m^3], ``frequency_hz``, ``k``, ``margin`` (``eas / v_ref``; the path's
         end over ``v_ref`` when not found), ``g_envelope`` (least damping inside the
-        envelope); and ``(n_c, n_points, n)`` ``g_curve``, ``f_curve`` [Hz]: the ``n``
-        highest-frequency oscillatory roots at every grid point, by frequency.
+        envelope), ``unstable_start`` (a root with ``g >= DETECTION_TOL`` at the path's first
+        point; then, when not found, ``margin`` is the first point's ``eas / v_ref``); and
+        ``(n_c, n_points, n)`` ``g_curve``, ``f_curve`` [Hz]: the ``n`` highest-frequency
+        oscillatory roots at every grid point, by frequency.
     """
     cs = couple_table(model.table, indices)
     cm = coupled_modes(cs, model.n_modes)
@@ -362,25 +434,33 @@ def evaluate_condition(model: SweepModel, omega2: Array, Qr: Array, fit_r: Ratio
     inside = eas_grid <= v_ref * (1 + 1e-12)
     g_env = jnp.max(jnp.where(inside, G, -G_REAL))
 
-    cross = (G[:-1] < DETECTION_TOL) & (G[1:] >= DETECTION_TOL)
-    found = jnp.any(cross)
-    i = jnp.argmax(cross)
+    # Step 4, per branch: the roots matched from point to point (track_roots), the onset the
+    # first interval where any branch's damping rises through DETECTION_TOL, whatever the
+    # others do (one already slightly positive, one restabilising in the same interval).
+    perm = track_roots(s_grid)
+    s_tr = jnp.take_along_axis(s_grid, perm, axis=1)
+    g_tr = jnp.take_along_axis(g_all, perm, axis=1)
+    i, b, found = first_rise(g_tr, DETECTION_TOL)
+    unstable_start = G[0] >= DETECTION_TOL
+    g_lo, g_hi = g_tr[i, b], g_tr[i + 1, b]
     if method == STATE_SPACE:
         def bisect(_, ends):
-            lo, hi = ends
+            lo, hi, s_lo, s_hi = ends
             mid = 0.5 * (lo + hi)
-            up = jnp.max(_oscillatory_damping(roots(mid), model.f_min)) >= 0.0
-            return jnp.where(up, lo, mid), jnp.where(up, mid, hi)
+            w = roots(mid)
+            s_mid = w[jnp.argmin(jnp.abs(w - 0.5 * (s_lo + s_hi)))]  # the branch at mid
+            up = _oscillatory_damping(s_mid, model.f_min) >= 0.0
+            return (jnp.where(up, lo, mid), jnp.where(up, mid, hi),
+                    jnp.where(up, s_lo, s_mid), jnp.where(up, s_mid, s_hi))
 
-        _, t0 = lax.fori_loop(0, BISECTIONS, bisect, (t_grid[i], t_grid[i + 1]))
+        _, t0, _, s_end = lax.fori_loop(0, BISECTIONS, bisect,
+                                        (t_grid[i], t_grid[i + 1], s_tr[i, b], s_tr[i + 1, b]))
         w, vec = roots(t0, vectors=True)
-        j = jnp.argmax(_oscillatory_damping(w, model.f_min))
+        j = jnp.argmin(jnp.abs(w - s_end))
         x0, omega0 = vec[:n, j], jnp.imag(w[j])
     else:
-        j = jnp.argmax(g_all[i + 1])
-        x0, omega0 = x_grid[i + 1, j], jnp.imag(s_grid[i + 1, j])
-        G0, G1 = G[i], G[i + 1]
-        frac = jnp.clip(-G0 / jnp.where(G1 > G0, G1 - G0, 1.0), 0.0, 1.0)
+        x0, omega0 = x_grid[i + 1, perm[i + 1, b]], jnp.imag(s_tr[i + 1, b])
+        frac = jnp.clip(-g_lo / jnp.where(g_hi > g_lo, g_hi - g_lo, 1.0), 0.0, 1.0)
         t0 = t_grid[i] + frac * (t_grid[i + 1] - t_grid[i])
 
     def harmonic(y):
@@ -409,14 +489,17 @@ def evaluate_condition(model: SweepModel, omega2: Array, Qr: Array, fit_r: Ratio
     omega_f = jnp.where(ok, y[1], omega0)
     V_f, rho_ff = path(model.kind, mach, rho_f, t_f)
     eas_f = V_f * jnp.sqrt(rho_ff / RHO0)
-    end = eas_grid[-1] / v_ref
+    # No onset: the path's end, unless the path starts unstable: then flutter lies at or
+    # below its first point, and that point's margin is the one known (status "unstable at
+    # start", not cleared).
+    end = jnp.where(unstable_start, eas_grid[0], eas_grid[-1]) / v_ref
     return dict(found=found, converged=ok | ~found,
                 speed=jnp.where(found, V_f, 0.0), eas=jnp.where(found, eas_f, 0.0),
                 density=jnp.where(found, rho_ff, 0.0),
                 frequency_hz=jnp.where(found, omega_f / (2 * jnp.pi), 0.0),
                 k=jnp.where(found, omega_f * model.b_ref / V_f, 0.0),
                 margin=jnp.where(found, eas_f / v_ref, end), g_envelope=g_env,
-                g_curve=g_curve, f_curve=f_curve)
+                unstable_start=unstable_start, g_curve=g_curve, f_curve=f_curve)
 
 
 def _path_roots(model: SweepModel, system: AeroelasticSystem, spline, method: str,

@@ -6,7 +6,8 @@ axis 0):
 * ``name`` ``(n,)`` fixed-length ASCII configuration names; ``indices`` ``(n, n_stations)``
   catalog index per station;
 * ``found``, ``converged``, ``speed``, ``eas``, ``density``, ``frequency_hz``, ``k``,
-  ``margin``, ``g_envelope`` ``(n, n_conditions)`` (:data:`~jaxelastic.sweep.engine.QUANTITIES`);
+  ``margin``, ``g_envelope``, ``unstable_start`` ``(n, n_conditions)``
+  (:data:`~jaxelastic.sweep.engine.QUANTITIES`);
 * ``g_curve``, ``f_curve`` ``(n, n_conditions, n_points, n_modes)``: the V-g-f data;
 * ``chunk_done`` ``(n_chunks,)``: 1 once a chunk's rows are written and flushed;
 * attributes: ``chunk_size``, ``fingerprint`` (SHA-256 of every input of the sweep, its
@@ -33,7 +34,7 @@ import numpy as np
 
 from jaxelastic.system import InputError
 
-VERSION = 1
+VERSION = 2  # 2: unstable_start added, onsets by the per-branch rule (engine.first_rise)
 CURVES = ("g_curve", "f_curve")
 
 

@@ -10,7 +10,7 @@ import pytest
 
 from jaxelastic.structure.coupling import couple, coupled_modes
 from jaxelastic.sweep import atmosphere as isa
-from jaxelastic.sweep.clearance import flag, rank
+from jaxelastic.sweep.clearance import flag, rank, status
 from jaxelastic.sweep.engine import evaluate_modal
 from jaxelastic.sweep.envelope import FIGHTER_ENVELOPE, KNOT, condition, conditions
 from jaxelastic.sweep.run import compute_chunk, padded_chunks
@@ -62,15 +62,29 @@ def test_envelope_and_conditions():
 
 
 def test_flag_and_rank():
-    res = dict(margin=np.array([[1.3, 1.3], [1.1, 1.2], [1.2, 0.9]]),
-               g_envelope=np.array([[-0.01, -0.01], [-0.01, -0.01], [-0.01, 0.02]]),
-               found=np.array([[0, 0], [1, 1], [1, 1]]), converged=np.ones((3, 2)),
-               speed=np.ones((3, 2)), eas=np.ones((3, 2)), frequency_hz=np.ones((3, 2)))
-    flagged = flag(res, 1.15, 0.0)
-    assert flagged.tolist() == [False, True, True]
+    # rows: cleared; low margin; damped in the envelope; unstable at the path's first point
+    # with a later onset above the required margin (and its damping in the envelope below
+    # the threshold given: only the status flags it)
+    res = dict(margin=np.array([[1.3, 1.3], [1.1, 1.2], [1.2, 0.9], [1.3, 1.25]]),
+               g_envelope=np.array([[-0.01, -0.01], [-0.01, -0.01], [-0.01, 0.02],
+                                    [-0.01, 1e-5]]),
+               found=np.array([[0, 0], [1, 1], [1, 1], [0, 1]]), converged=np.ones((4, 2)),
+               unstable_start=np.array([[0, 0], [0, 0], [0, 0], [0, 1]]),
+               speed=np.ones((4, 2)), eas=np.ones((4, 2)), frequency_hz=np.ones((4, 2)))
+    flagged = flag(res, 1.15, 1e-4)
+    assert flagged.tolist() == [False, True, True, True]
+    assert flag(dict(res, unstable_start=0 * res["unstable_start"]), 1.15, 1e-4).tolist() == [
+        False, True, True, False]
+    assert status(res["found"], res["converged"], res["unstable_start"]).tolist() == [
+        ["cleared", "cleared"], ["onset", "onset"], ["onset", "onset"],
+        ["cleared", "unstable at start"]]
+    assert status(1, 0, 0) == "unconfirmed"
     conds = conditions([0.8, 0.9], n_points=8)
-    top = rank(["a", "b", "c"], res, conds, np.nonzero(flagged)[0], 2)
-    assert [(t["name"], t["mach"]) for t in top] == [("c", 0.9), ("b", 0.8)]
+    top = rank(["a", "b", "c", "d"], res, conds, np.nonzero(flagged)[0], 2)
+    assert [(t["name"], t["mach"], t["status"]) for t in top] == [("c", 0.9, "onset"),
+                                                                  ("b", 0.8, "onset")]
+    top = rank(["a", "b", "c", "d"], res, conds, np.array([3]), 1)
+    assert top[0]["status"] == "unstable at start" and top[0]["unstable_start"]
 
 
 def test_repeat_with_its_own_fit_finds_the_same_flutter_point(strip_database, small_sweep):

@@ -18,11 +18,15 @@ import numpy as np
 import scipy.interpolate
 import scipy.linalg
 
+from jaxelastic.flutter import pk
+
 
 class Model:
     """Concrete copy of an AeroelasticSystem with a SciPy spline of Q."""
 
     def __init__(self, system):
+        if system.g_struct is not None and np.any(np.asarray(system.g_struct) != 0):
+            raise ValueError("g_struct: the NumPy baselines have no structural damping")
         self.M = np.asarray(system.M)
         self.K = np.asarray(system.K)
         self.B = np.asarray(system.B)
@@ -32,6 +36,7 @@ class Model:
         self.k_lo, self.k_hi = k[0], k[-1]
         self.spline = scipy.interpolate.CubicSpline(k, Q, axis=0, bc_type="not-a-knot")
         self.dspline = self.spline.derivative()
+        self.d2spline = self.dspline.derivative()
         w2, phi = scipy.linalg.eigh(self.K, self.M)
         self.omega0 = np.sqrt(np.maximum(w2, 0.0))
         self.phi = phi
@@ -55,6 +60,42 @@ class Model:
         if method == "g":
             Q = Q + sigma * self.b / V * (-1j * dQ)
         return self.M * s**2 + self.B * s + self.K - q * Q
+
+    def frozen(self, method, V, k):
+        """``(C1, C0)`` of ``D(s) = M s^2 + C1 s + C0`` at frozen ``k`` (p-k family, upper half
+        plane; no structural damping), as ``jaxelastic.flutter.matrix.frozen_coefficients``."""
+        q = 0.5 * self.rho * V**2
+        Q, dQ = self.Q(k)
+        if method == "pk":
+            QI_k = Q.imag / k if k > 1e-8 else dQ.imag
+            return self.B - q * self.b / V * QI_k, self.K - q * Q.real
+        return self.B.astype(complex), self.K - q * Q
+
+    def pk_matrix(self, method, V, sigma, omega):
+        """``(D, dD/dsigma, dD/domega)`` of the p-k family, derivatives analytic (as
+        ``jaxelastic.flutter.matrix.pk_matrix_and_derivatives``): ``dD/dsigma = 2 M s + C1``,
+        ``dD/domega = i dD/dsigma + sgn(omega) (b / V)(C1' s + C0')``, ``C'`` zero beyond the
+        table (the reduced frequency is clamped there)."""
+        s, k = sigma + 1j * omega, abs(omega) * self.b / V
+        q = 0.5 * self.rho * V**2
+        kc = min(max(k, self.k_lo), self.k_hi)
+        Q, dQ, d2Q = self.spline(kc), self.dspline(kc), self.d2spline(kc)
+        if kc != k:
+            dQ_t, d2Q_t = np.zeros_like(dQ), np.zeros_like(d2Q)
+        else:
+            dQ_t, d2Q_t = dQ, d2Q
+        if method == "pk":
+            QI_k = Q.imag / k if k > 1e-8 else dQ.imag
+            dQI_k = (dQ_t.imag - QI_k) / k if k > 1e-8 else d2Q_t.imag
+            C1, C0 = self.B - q * self.b / V * QI_k, self.K - q * Q.real
+            dC1, dC0 = -q * self.b / V * dQI_k, -q * dQ_t.real
+        else:
+            C1, C0, dC1, dC0 = self.B.astype(complex), self.K - q * Q, np.zeros_like(Q), -q * dQ_t
+            if omega < 0:
+                C1, C0, dC1, dC0 = np.conj(C1), np.conj(C0), np.conj(dC1), np.conj(dC0)
+        D_sigma = 2.0 * self.M * s + C1
+        return (self.M * s**2 + C1 * s + C0, D_sigma,
+                1j * D_sigma + (1.0 if omega >= 0 else -1.0) * self.b / V * (dC1 * s + dC0))
 
     def harmonic(self, V, omega):
         q = 0.5 * self.rho * V**2
@@ -98,38 +139,211 @@ def newton(fun, y, x, c, scale, tol=1e-12, max_iter=40, max_step=0.5):
     return y, x, False
 
 
-def continuation(model: Model, speeds, method="pk"):
-    """Newton continuation of each branch with secant prediction and step halving."""
+class Predictor:
+    """NumPy copy of ``jaxelastic.flutter.pk.Predictor``: Newton-form quadratic extrapolation of
+    ``s`` and ``x`` through a branch's last three accepted points (``order`` terms of two)."""
+
+    def __init__(self, n):
+        self.m_s = self.c_s = 0j
+        self.m_x = self.c_x = np.zeros(n, complex)
+        self.dV_p, self.order = 0.0, 0
+
+    def at(self, V_c, s_c, x_c, V):
+        t = V - V_c
+        w1 = t if self.order >= 1 else 0.0
+        w2 = t * (t + self.dV_p) if self.order >= 2 else 0.0
+        return s_c + w1 * self.m_s + w2 * self.c_s, x_c + w1 * self.m_x + w2 * self.c_x
+
+    def extend(self, V_c, s_c, x_c, V, s, x):
+        dV = V - V_c
+        m_s, m_x = (s - s_c) / dV, (x - x_c) / dV
+        out = Predictor(x.size)
+        if self.order >= 1:
+            out.c_s, out.c_x = (m_s - self.m_s) / (dV + self.dV_p), (m_x - self.m_x) / (dV + self.dV_p)
+        out.m_s, out.m_x, out.dV_p, out.order = m_s, m_x, dV, min(self.order + 1, 2)
+        return out
+
+
+def _mac(x, y):
+    return abs(np.vdot(x, y)) ** 2 / (np.vdot(x, x).real * np.vdot(y, y).real)
+
+
+def _normalise(x):
+    x = x / np.linalg.norm(x)
+    p = x[np.argmax(np.abs(x))]
+    return x * np.conj(p / abs(p))
+
+
+def bordered_step(D, a, c, x, y, real):
+    """NumPy copy of ``jaxelastic.flutter.newton.newton_step``: one complex ``(n+1)`` LU of
+    ``[[D, a_1], [c^H, 0]]`` for the right-hand sides ``[-D x; 1 - c^H x]`` and ``[-a_2; 0]``,
+    then ``dy_2 = -Im t_p / Im t_q`` (real ``dy``); on the real axis the real rows only."""
+    n = x.size
+    A = np.zeros((n + 1, n + 1), complex)
+    F, cx = D @ x, np.vdot(c, x)
+    if real:
+        A[:n, :n], A[:n, n], A[n, :n] = D.real, a[:, 0].real, c.real
+        b = np.r_[-F.real - D.imag @ x.imag, 1.0 - cx.real + c.imag @ x.imag]
+        sol = np.linalg.solve(A, b)
+        return np.array([sol[n].real, -y[1]]), sol[:n].real - 1j * x.imag
+    A[:n, :n], A[:n, n], A[n, :n] = D, a[:, 0], np.conj(c)
+    sol = np.linalg.solve(A, np.stack([np.r_[-F, 1.0 - cx], np.r_[-a[:, 1], 0.0]], axis=1))
+    dy2 = -sol[n, 0].imag / sol[n, 1].imag
+    return np.array([(sol[n, 0] + dy2 * sol[n, 1]).real, dy2]), sol[:n, 0] + dy2 * sol[:n, 1]
+
+
+def null_newton(model, method, V, y, x, c, scale, real=False, max_iter=40, tol=1e-12, max_step=0.5):
+    """NumPy copy of ``jaxelastic.flutter.newton.null_newton`` with ``estimate=True`` and
+    analytic derivatives (:meth:`Model.pk_matrix`): the same steps, the same stopping rules."""
+    x = x / np.vdot(c, x)
+    y = np.array(y, dtype=float)
+    d_prev = np.inf
+    for _ in range(max_iter):
+        D, D_sigma, D_omega = model.pk_matrix(method, V, y[0], y[1])
+        try:
+            dy, dx = bordered_step(D, np.stack([D_sigma @ x, D_omega @ x], axis=1), c, x, y, real)
+        except np.linalg.LinAlgError:
+            return y, x, False
+        longest = np.max(np.abs(dy)) / scale
+        shrink = max_step / longest if longest > max_step else 1.0
+        dy, dx = dy * shrink, dx * shrink
+        if not (np.all(np.isfinite(dy)) and np.all(np.isfinite(dx))):
+            return y, x, False
+        small = (np.all(np.abs(dy) <= tol * scale) and np.linalg.norm(dx) <= tol * np.linalg.norm(x)
+                 and shrink == 1.0)
+        d = max(np.max(np.abs(dy)) / scale, np.linalg.norm(dx) / np.linalg.norm(x)) if shrink == 1.0 else np.inf
+        theta = d / d_prev if d_prev < np.inf else np.inf
+        small = small or (theta <= 0.5 and theta**2 * d <= tol)
+        y, x, d_prev = y + dy, x + dx, d
+        if small:
+            return y, x, True
+    return y, x, False
+
+
+def solve_root(model, method, V, s0, x0, scale, real=False, max_iter=40):
+    """NumPy copy of ``jaxelastic.flutter.pk._solve_root``."""
+    start = _normalise(x0).real + 0j if real else x0
+    y, x, ok = null_newton(model, method, V, [s0.real, 0.0 if real else s0.imag], start, start, scale,
+                           real, max_iter)
+    omega = 0.0 if abs(y[1]) <= pk.REAL_AXIS * scale else abs(y[1])
+    return y[0] + 1j * omega, (np.conj(x) if y[1] < 0 else x), ok
+
+
+def eig_pick(model, method, V, s0, x0, avoid, scale, iterations=12):
+    """NumPy copy of ``jaxelastic.flutter.pk.eig_pick``: the classical p-k iteration picking
+    the root by MAC, then Newton."""
     n = model.M.shape[0]
-    out = np.zeros((n, len(speeds)), complex)
-    for j in range(n):
-        V_c = 1e-2 * speeds[0]
-        s_c = 1j * max(model.omega0[j], 1e-3 * model.scale)
-        x_c = model.phi[:, j].astype(complex)
-        y, x_c, _ = newton(lambda y: model.D(method, V_c, *y), np.array([s_c.real, s_c.imag]),
-                           x_c, x_c / np.linalg.norm(x_c), model.scale)
-        s_c, dsdV = y[0] + 1j * abs(y[1]), 0.0
-        for i, V_t in enumerate(speeds):
-            h = V_t - V_c
-            for _ in range(30):
-                if V_c >= V_t:
-                    break
-                V_n = min(V_c + h, V_t)
-                s_p = s_c + dsdV * (V_n - V_c)
-                c = x_c / np.linalg.norm(x_c)
-                y, x, ok = newton(lambda y: model.D(method, V_n, *y), np.array([s_p.real, s_p.imag]),
-                                  c, c, model.scale)
-                s = y[0] + 1j * y[1]
-                if y[1] < 0:
-                    s, x = np.conj(s), np.conj(x)
-                mac = abs(np.vdot(x, c)) ** 2 / np.vdot(x, x).real
-                if ok and abs(s - s_p) <= 0.1 * max(abs(s_c), 0.05 * model.scale) and mac >= 0.9:
-                    dsdV = (s - s_c) / (V_n - V_c)
-                    V_c, s_c, x_c, h = V_n, s, x, 2 * h
-                else:
-                    h /= 2
-            out[j, i] = s_c
-    return out
+    Minv = np.linalg.inv(model.M)
+    s, x = complex(s0), x0
+    for _ in range(iterations):
+        C1, C0 = model.frozen(method, V, abs(s.imag) * model.b / V)
+        lam, vec = np.linalg.eig(np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ C0, -Minv @ C1]]))
+        X = vec[:n].T
+        taken = np.any(np.abs(lam[:, None] - np.asarray(avoid)[None, :]) <= 1e3 * pk.DUPLICATE * scale, axis=1)
+        score = (np.abs(np.conj(X) @ x) ** 2 / (np.sum(np.abs(X) ** 2, 1) * np.vdot(x, x).real)
+                 - 2.0 * (lam.imag < 0) - 4.0 * taken)
+        best = np.argmax(score)
+        settled = abs(abs(lam[best].imag) - abs(s.imag)) <= pk.PICK_TOL * scale
+        s, x = lam[best], X[best] / np.linalg.norm(X[best])
+        if settled:
+            break
+    return solve_root(model, method, V, s, x, scale)
+
+
+def advance(model, method, scale, V_c, s_c, x_c, pred, V_target):
+    """NumPy copy of ``jaxelastic.flutter.pk._advance`` (one branch to ``V_target``: steps
+    doubled on success, halved on failure; after ``MAX_HALVINGS`` the nudge, then the real
+    root). Returns ``(s, x, predictor, converged)``."""
+    h, tries, phase, conv = V_target - V_c, 0, (3 if V_c >= V_target else 0), True
+    while phase < 3:
+        stepping = phase == 0
+        V_n = min(V_c + h, V_target) if stepping else V_target
+        s_p, x_p = pred.at(V_c, s_c, x_c, V_n)
+        s0 = s_p if stepping else (s_c + 0.05 * max(abs(s_c), 0.05 * scale) if phase == 1 else s_c)
+        real = (s_c.imag == 0) if stepping else phase == 2
+        s, x, ok = solve_root(model, method, V_n, s0, x_p if stepping else x_c, scale, real,
+                              pk.STEP_ITERATIONS if stepping else 40)
+        x = x / np.linalg.norm(x)
+        x = x * np.exp(-1j * np.angle(np.vdot(x_c, x)))
+        near = abs(s - s0) <= pk.JUMP * max(abs(s_c), 0.05 * scale)
+        accept = (ok and near and _mac(x, x_c) >= pk.MAC_MIN) if stepping else (ok or phase == 2)
+        tries += 0 if accept else 1
+        done = accept and V_n >= V_target
+        if accept and stepping:
+            pred = pred.extend(V_c, s_c, x_c, V_n if V_n > V_c else V_c + 1.0, s, x)
+        elif not stepping:
+            pred = Predictor(x.size)
+        if stepping and not accept and tries >= pk.MAX_HALVINGS:
+            phase = 1
+        elif phase == 1 and not accept:
+            phase = 2
+        if accept:
+            V_c, s_c, x_c, h = V_n, s, x, 2.0 * h
+        else:
+            h = 0.5 * h
+        conv = ok if done else False
+        phase = 3 if done else phase
+    return s_c, x_c, pred, conv
+
+
+def _duplicates(s, x, scale):
+    """NumPy copy of ``jaxelastic.flutter.pk._duplicates`` (same root and eigenvector as an
+    earlier branch)."""
+    n = s.size
+    return np.array([any(abs(s[i] - s[j]) <= pk.DUPLICATE * scale and _mac(x[i], x[j]) >= pk.MAC_MIN
+                         for j in range(i)) for i in range(n)], dtype=bool)
+
+
+def separate_duplicates(model, method, scale, V, s, x, x_prev, conv):
+    """NumPy copy of ``jaxelastic.flutter.pk.separate_duplicates``."""
+    dup = _duplicates(s, x, scale)
+    if not dup.any():
+        return s, x, conv
+    s1, x1, ok = s.copy(), x.copy(), np.ones(s.size, bool)
+    for i in np.nonzero(dup)[0]:
+        s1[i], xm, ok[i] = solve_root(model, method, V, -np.conj(s[i]), np.conj(x[i]), scale)
+        x1[i] = xm / np.linalg.norm(xm)
+    still = _duplicates(s1, x1, scale)
+    s2, x2 = s1.copy(), x1.copy()
+    if still.any():
+        j = int(np.argmax(still))
+        others = np.where(np.arange(s.size) == j, np.inf + 0j, s1)
+        s_j, x_j, ok_j = eig_pick(model, method, V, s1[j], x_prev[j], others, scale)
+        x_j = x_j / np.linalg.norm(x_j)
+        clash = any(abs(s_j - others[i]) <= pk.DUPLICATE * scale and _mac(x_j, x1[i]) >= pk.MAC_MIN
+                    for i in range(s.size))
+        if not clash:
+            s2[j], x2[j], ok[j] = s_j, x_j, ok_j
+    return s2, x2, conv & ok & ~_duplicates(s2, x2, scale)
+
+
+def continuation(model: Model, speeds, method="pk"):
+    """The p-k continuation of ``jaxelastic.flutter.pk.continuation`` in NumPy, branch by
+    branch and speed by speed (the same starts, predictor, Newton iteration and stopping rule,
+    step control, branch-end phases and duplicate separation). Returns ``(s (n, n_V),
+    converged (n, n_V))``."""
+    n = model.M.shape[0]
+    speeds = np.asarray(speeds, dtype=float)
+    scale = max(model.omega0.max(), 1e-3 * speeds[0] / model.b)
+    x_start = np.array([_normalise(p.astype(complex)) for p in model.phi.T])
+    first = [eig_pick(model, method, speeds[0], 1j * max(w, 1e-3 * scale), x0, [np.inf + 0j], scale)
+             for w, x0 in zip(model.omega0, x_start)]
+    s = np.array([f[0] for f in first])
+    x = np.array([f[1] / np.linalg.norm(f[1]) for f in first])
+    ok_0 = np.array([f[2] for f in first])
+    V_c, preds = speeds[0], [Predictor(n) for _ in range(n)]
+    out, conv_out = np.zeros((n, speeds.size), complex), np.zeros((n, speeds.size), bool)
+    for i, V in enumerate(speeds):
+        steps = [advance(model, method, scale, V_c, s[j], x[j], preds[j], V) for j in range(n)]
+        s_c = np.array([st[0] for st in steps])
+        x_c = np.array([st[1] for st in steps])
+        conv = np.array([st[3] for st in steps], dtype=bool)
+        s_n, x_n, conv = separate_duplicates(model, method, scale, V, s_c, x_c, x, conv)
+        preds = [Predictor(n) if s_n[j] != s_c[j] else steps[j][2] for j in range(n)]
+        V_c, s, x = V, s_n, x_n
+        out[:, i], conv_out[:, i] = s, conv
+    conv_out[:, 0] &= ok_0
+    return out, conv_out
 
 
 def nastran_pk(model: Model, speeds, tol=1e-8, max_iter=100):

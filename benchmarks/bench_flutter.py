@@ -7,12 +7,19 @@ systems of the batch (``baselines.py``): (a) the same algorithm in NumPy, a like
 ratio; (b) Nastran-style p-k, per speed and root a k-iteration with a full eigen-decomposition
 to |dk| < 1e-8. The flutter speed of every run is compared, so a fast wrong answer shows.
 
-Usage: python benchmarks/bench_flutter.py [--quick] [--write] [--methods pk,g] [--sizes 10,20,40] [--repeats N]
-  --quick   tiny sizes (for the test suite)
-  --write   replace this benchmark's section of benchmarks/RESULTS.md
-  --methods the jaxelastic methods to run (default all four)
-  --sizes   mode counts n of the synthetic systems (default 10,20,40)
-  --repeats timed runs per measurement, the minimum reported (wall clock)
+For the p-k family the roots of baseline (a) are compared with jaxelastic's as well (system 0:
+largest relative difference where both converged, and whether the converged flags agree).
+
+Usage: python benchmarks/bench_flutter.py [--quick] [--write] [--methods pk,g] [--sizes 10,20,40]
+                                          [--repeats N] [--baseline-repeats N] [--systems N]
+  --quick            tiny sizes (for the test suite)
+  --write            replace this benchmark's section of benchmarks/RESULTS.md
+  --methods          the jaxelastic methods to run (default all four)
+  --sizes            mode counts n of the synthetic systems (default 10,20,40)
+  --repeats          timed runs of each jaxelastic solve, the minimum reported (wall clock)
+  --baseline-repeats timed runs of each NumPy baseline (default: --repeats); the n = 40
+                     Nastran-style run alone takes over a minute
+  --systems          systems in the batch (default 4)
 """
 
 from __future__ import annotations
@@ -48,6 +55,8 @@ def timed(fn, *args):
 
 def run(sizes, n_systems, n_speeds, n_baseline, on_size=None, methods=("pk", "pk-robust", "g", "k"),
         repeats=1):
+    """Rows of measurements; ``n_baseline`` timed runs of each NumPy baseline, ``repeats`` of
+    each jaxelastic solve (minimum wall clock)."""
     rows = []
     for n in sizes:
         systems = [models.section_chain(n, seed=s) for s in range(n_systems)]
@@ -76,13 +85,20 @@ def run(sizes, n_systems, n_speeds, n_baseline, on_size=None, methods=("pk", "pk
                 base = lambda: baselines.g_method(model, sp)  # noqa: E731
             else:
                 base = lambda m=method: baselines.continuation(model, sp, m)  # noqa: E731
-            t_a = min(timed(base)[1] for _ in range(n_baseline))
+            out_a, t_a = timed(base)
+            t_a = min([t_a] + [timed(base)[1] for _ in range(n_baseline - 1)])
             row = dict(n=n, method=method, compile_s=first - second, per_system_ms=1e3 * per,
                        same_algorithm_ms=1e3 * t_a, ratio_a=t_a / per, V_f=V_f)
+            if method in ("pk", "pk-robust"):
+                s_a, conv_a = out_a
+                s_j, conv_j = np.asarray(one.s), np.asarray(one.converged)
+                both = conv_a & conv_j
+                row.update(roots_a=float(np.max(np.abs(s_a - s_j)[both] / np.abs(s_j)[both])),
+                           flags_a=bool(np.all(conv_a == conv_j)))
             if method == "pk":
                 roots, t_b = timed(lambda: baselines.nastran_pk(model, sp))
                 t_b = min([t_b] + [timed(lambda: baselines.nastran_pk(model, sp))[1]
-                                   for _ in range(repeats - 1)])
+                                   for _ in range(n_baseline - 1)])
                 yb = baselines.flutter_speed(model, roots, sp)
                 row.update(nastran_ms=1e3 * t_b, ratio_b=t_b / per,
                            V_f_nastran=float(yb[0]) if yb is not None else float("nan"))
@@ -95,15 +111,16 @@ def run(sizes, n_systems, n_speeds, n_baseline, on_size=None, methods=("pk", "pk
 
 def table(rows, command):
     lines = [
-        "| n | method | compile [s] | jaxelastic per system [ms] | NumPy same algorithm [ms] | ratio (a) | Nastran-style p-k [ms] | ratio (b) | V_f | V_f Nastran-style |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| n | method | compile [s] | jaxelastic per system [ms] | NumPy same algorithm [ms] | ratio (a) | roots vs (a) | Nastran-style p-k [ms] | ratio (b) | V_f | V_f Nastran-style |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in rows:
         nb = f"{r['nastran_ms']:.1f}" if "nastran_ms" in r else ""
         rb = f"{r['ratio_b']:.1f}x" if "ratio_b" in r else ""
         vb = f"{r['V_f_nastran']:.6g}" if "V_f_nastran" in r else ""
+        ra = (f"{r['roots_a']:.1e}" + ("" if r["flags_a"] else ", flags differ")) if "roots_a" in r else ""
         lines.append(f"| {r['n']} | {r['method']} | {r['compile_s']:.1f} | {r['per_system_ms']:.2f} | "
-                     f"{r['same_algorithm_ms']:.1f} | {r['ratio_a']:.1f}x | {nb} | {rb} | {r['V_f']:.6g} | {vb} |")
+                     f"{r['same_algorithm_ms']:.1f} | {r['ratio_a']:.1f}x | {ra} | {nb} | {rb} | {r['V_f']:.6g} | {vb} |")
     return "\n".join([f"Command: `{command}`", "", *lines])
 
 
@@ -116,8 +133,16 @@ def main(argv=None):
     parser.add_argument("--sizes", default="10,20,40",
                         help="comma-separated mode counts n of the synthetic systems")
     parser.add_argument("--repeats", type=int, default=1,
-                        help="timed runs of each solver and of the Nastran-style baseline (minimum wall clock)")
+                        help="timed runs of each jaxelastic solve (minimum wall clock)")
+    parser.add_argument("--baseline-repeats", type=int, default=None,
+                        help="timed runs of each NumPy baseline (default: --repeats)")
+    parser.add_argument("--systems", type=int, default=4, help="systems in the batch")
     args = parser.parse_args(argv)
+    baseline_repeats = args.repeats if args.baseline_repeats is None else args.baseline_repeats
+    for name, value in (("--repeats", args.repeats), ("--baseline-repeats", baseline_repeats),
+                        ("--systems", args.systems)):
+        if value < 1:
+            parser.error(f"{name}: expected an integer >= 1, got {value}")
     methods = tuple(args.methods.split(","))
     bad = [m for m in methods if m not in ("pk", "pk-robust", "g", "k")]
     if bad:
@@ -131,18 +156,20 @@ def main(argv=None):
     command = ("python benchmarks/bench_flutter.py" + (" --quick" if args.quick else "")
                + (f" --sizes {args.sizes}" if args.sizes != "10,20,40" else "")
                + (f" --methods {args.methods}" if args.methods != "pk,pk-robust,g,k" else "")
-               + (f" --repeats {args.repeats}" if args.repeats != 1 else "") + " --write")
+               + (f" --repeats {args.repeats}" if args.repeats != 1 else "")
+               + (f" --baseline-repeats {baseline_repeats}" if baseline_repeats != args.repeats else "")
+               + (f" --systems {args.systems}" if args.systems != 4 else "") + " --write")
 
     def record(rows):
         if args.write:
             results_file.write_section("Flutter solvers (bench_flutter.py)", table(rows, command))
 
     if args.quick:
-        rows = run(sizes=(4,), n_systems=2, n_speeds=12, n_baseline=1, on_size=record,
+        rows = run(sizes=(4,), n_systems=2, n_speeds=12, n_baseline=baseline_repeats, on_size=record,
                    methods=methods, repeats=args.repeats)
     else:
-        rows = run(sizes=sizes, n_systems=4, n_speeds=100, n_baseline=1, on_size=record,
-                   methods=methods, repeats=args.repeats)
+        rows = run(sizes=sizes, n_systems=args.systems, n_speeds=100, n_baseline=baseline_repeats,
+                   on_size=record, methods=methods, repeats=args.repeats)
     print(table(rows, command))
     return rows
 

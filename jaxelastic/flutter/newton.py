@@ -8,9 +8,12 @@ for two real unknowns ``y`` (``(Re s, Im s)`` at fixed speed for the p-k family,
 for a flutter point) and a complex null vector ``x`` (n,), normalised against a fixed vector
 ``c`` (Back and Ringertz 1997: the normalisation makes the bordered system nonsingular at a
 simple root). Because ``D`` depends on ``y`` through ``|Im s|`` it is not complex-analytic, so
-the iteration is written in real arithmetic on the ``2n + 2`` unknowns
-``(Re x, Im x, y_1, y_2)``; the Jacobian columns for ``y`` are forward-mode derivatives of
-``D(y) x``. One (2n + 2) real LU per iteration; quadratic convergence at a simple root.
+the unknowns are ``x`` complex and ``y`` real (``2n + 2`` real unknowns); the Jacobian columns
+for ``y`` are forward-mode derivatives of ``D(y) x``. Each iteration factors one complex
+``(n + 1) x (n + 1)`` bordered matrix (Keller's bordering, nonsingular at a simple root where
+``D`` itself is singular) and solves it for two right-hand sides (:func:`newton_step`): about a
+quarter of the flops of the equivalent real ``(2n + 2)`` LU. Quadratic convergence at a simple
+root.
 """
 
 from __future__ import annotations
@@ -23,22 +26,63 @@ from jax import Array
 from jax import lax
 
 
-def bordered_jacobian(D: Array, dD_x: Array, c: Array) -> Array:
-    """Real ``(2n+2, 2n+2)`` Jacobian of ``(D(y) x, c^H x - 1)`` in ``(Re x, Im x, y)``.
+def newton_step(D: Array, dD_x: Array, c: Array, x: Array, y: Array,
+                real: Array | bool = False) -> tuple[Array, Array]:
+    """Newton step ``(dy (2,), dx (n,))`` for ``D(y) x = 0``, ``c^H x = 1``, ``y`` real.
+
+    The linearised equations are, with ``F = D x``, ``a_i = (dD/dy_i) x`` (complex ``(n,)``),
+
+        D dx + a_1 dy_1 + a_2 dy_2 = -F,    c^H dx = 1 - c^H x,    dy_1, dy_2 real.
+
+    Treating ``dy_1`` as complex, they are the complex bordered system (Keller 1977)
+
+        A = [[D, a_1], [c^H, 0]]  ((n+1) x (n+1) complex),
+        A [p; t_p] = [-F; 1 - c^H x],    A [q; t_q] = [-a_2; 0],
+
+    whose solutions give every ``(dx, dy_1)`` for a given ``dy_2`` as ``dx = p + dy_2 q``,
+    ``dy_1 = t_p + dy_2 t_q``; the reality of ``dy_1`` then fixes
+    ``dy_2 = -Im t_p / Im t_q`` and ``dy_1 = Re t_p + dy_2 Re t_q``. One LU of ``A`` serves
+    both right-hand sides. ``A`` is nonsingular at a simple root, where ``D`` is singular
+    (its null vector ``x`` has ``c^H x = 1 != 0``, and ``a_1`` is not in the range of ``D``
+    when the left null vector ``psi`` has ``psi^H a_1 != 0``), so the solve stays accurate
+    there, unlike an elimination through ``D^-1``; ``Im t_q = 0`` is exactly the singularity
+    of the real ``(2n+2)`` Jacobian (``-Im t_q = Re(psi^H a_2 / psi^H a_1)`` at the root, which
+    is 1 for an analytic ``D``, where ``a_2 = i a_1``).
+
+    With ``real`` (a root on the real axis, :func:`null_newton`) the imaginary parts are fixed:
+    ``Im(x + dx) = 0``, ``y_2 + dy_2 = 0``, and the real parts solve
+    ``[[Re D, Re a_1], [Re c^T, 0]] [Re dx; dy_1] = [-Re F - Im D Im x; 1 - Re c^H x + Im c . Im x]``
+    (the real rows of the same equations).
 
     Args:
         D: ``(n, n)`` complex matrix at the current ``y``.
         dD_x: ``(n, 2)`` complex, ``d(D(y) x)/dy``.
-        c: ``(n,)`` complex normalisation vector.
+        c: ``(n,)`` complex normalisation vector; x: ``(n,)`` current iterate; y: ``(2,)``.
+        real: the real-axis variant (a traced flag is fine).
+
+    Returns:
+        ``(dy, dx)``; not finite where the step is undefined (a singular ``A`` or ``Im t_q = 0``).
     """
-    Dr, Di = jnp.real(D), jnp.imag(D)
-    cr, ci = jnp.real(c), jnp.imag(c)
-    top = jnp.concatenate([Dr, -Di, jnp.real(dD_x)], axis=1)
-    mid = jnp.concatenate([Di, Dr, jnp.imag(dD_x)], axis=1)
-    zeros = jnp.zeros((1, 2), dtype=Dr.dtype)
-    row_re = jnp.concatenate([cr[None], ci[None], zeros], axis=1)
-    row_im = jnp.concatenate([-ci[None], cr[None], zeros], axis=1)
-    return jnp.concatenate([top, mid, row_re, row_im], axis=0)
+    n = x.shape[0]
+    D, dD_x = D.astype(complex), dD_x.astype(complex)
+    F = D @ x
+    cx = jnp.vdot(c, x)
+    a1, a2 = dD_x[:, 0], dD_x[:, 1]
+    zero = jnp.zeros((1, 1), dtype=D.dtype)
+    A_c = jnp.block([[D, a1[:, None]], [jnp.conj(c)[None, :], zero]])
+    A_r = jnp.block([[jnp.real(D), jnp.real(a1)[:, None]], [jnp.real(c)[None, :], zero]]).astype(D.dtype)
+    b_c = jnp.stack([jnp.concatenate([-F, (1.0 - cx)[None]]),
+                     jnp.concatenate([-a2, jnp.zeros(1, D.dtype)])], axis=1)
+    b_r = jnp.stack([jnp.concatenate([-jnp.real(F) - jnp.imag(D) @ jnp.imag(x),
+                                      (1.0 - jnp.real(cx) + jnp.imag(c) @ jnp.imag(x))[None]]),
+                     jnp.concatenate([jnp.zeros(n, D.dtype), jnp.ones(1, D.dtype)])], axis=1)
+    sol = jnp.linalg.solve(jnp.where(real, A_r, A_c), jnp.where(real, b_r, b_c).astype(D.dtype))
+    p, t_p, q, t_q = sol[:n, 0], sol[n, 0], sol[:n, 1], sol[n, 1]
+    dy2 = -jnp.imag(t_p) / jnp.imag(t_q)
+    dy_c = jnp.stack([jnp.real(t_p) + dy2 * jnp.real(t_q), dy2])
+    dy_r = jnp.stack([jnp.real(t_p), -y[1]])
+    dx = jnp.where(real, jnp.real(p) - 1j * jnp.imag(x), p + dy2 * q)
+    return jnp.where(real, dy_r, dy_c), dx
 
 
 def null_newton(
@@ -87,7 +131,6 @@ def null_newton(
         ``(y, x, converged)``; on a non-finite iterate the last finite one is returned with
         ``converged = False``.
     """
-    n = x0.shape[0]
     x0 = x0 / jnp.vdot(c, x0)
 
     def step(y, x):
@@ -97,18 +140,7 @@ def null_newton(
         else:
             D = matrix_fn(y)
             dD_x = jax.jacfwd(lambda yy: matrix_fn(yy) @ x)(y)
-        F = D @ x
-        r = jnp.concatenate([jnp.real(F), jnp.imag(F), jnp.array([jnp.real(jnp.vdot(c, x)) - 1.0]),
-                             jnp.array([jnp.imag(jnp.vdot(c, x))])])
-        J = bordered_jacobian(D, dD_x, c)
-        # Real root: rows n..2n-1 become Im x = 0, the last row y_2 = 0, and the y_2 column
-        # (the non-smooth derivative across the real axis) drops out of the real rows.
-        fixed = jnp.concatenate([jnp.zeros(n, bool), jnp.ones(n, bool), jnp.array([False, True])])
-        J_real = jnp.where(fixed[:, None], jnp.eye(2 * n + 2), J.at[:, -1].set(0.0))
-        r_real = jnp.where(fixed, jnp.concatenate([jnp.zeros(n), jnp.imag(x), jnp.zeros(1), y[1:]]), r)
-        delta = jnp.linalg.solve(jnp.where(real, J_real, J), -jnp.where(real, r_real, r))
-        dx = delta[:n] + 1j * delta[n : 2 * n]
-        dy = delta[2 * n :]
+        dy, dx = newton_step(D, dD_x, c, x, y, real)
         longest = jnp.max(jnp.abs(dy) / y_scale)
         shrink = jnp.where(longest > max_step, max_step / jnp.where(longest > 0, longest, 1.0), 1.0)
         return dy * shrink, dx * shrink, shrink

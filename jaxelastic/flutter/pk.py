@@ -238,41 +238,61 @@ def _advance_all(method, system, spline, scale, state, V_target):
     return (jnp.full_like(V_c, V_target), s_c, x_c, pred), converged
 
 
-def _duplicates(s: Array, scale: Array) -> Array:
-    """Branches whose root equals that of an earlier branch (to ``DUPLICATE`` of ``scale``)."""
+def _duplicates(s: Array, scale: Array, x: Array | None = None) -> Array:
+    """Branches whose root equals that of an earlier branch (to ``DUPLICATE`` of ``scale``)
+    and, given the eigenvectors ``x (n_b, n)``, whose eigenvector correlates with that
+    branch's (MAC at least ``MAC_MIN``).
+
+    Two branches on one simple root have one null vector (MAC 1): a duplicate. Two branches
+    on a semisimple multiple root with independent null vectors are two roots: the zero roots
+    of a free aircraft's rigid-body modes (surge and altitude, no aerodynamic stiffness:
+    ``D(0)`` has a null space of dimension two), a few 1e-5 1/s apart by rounding, whose
+    eigenvectors have a MAC of about 1e-3. Taken for duplicates, one of them was re-seeded on
+    an elastic root and that branch carried twice (benchmarks/clearance_accuracy.py, clean
+    fighter, 24 modes).
+    """
     n_b = s.shape[0]
     lower = jnp.tril(jnp.ones((n_b, n_b), dtype=bool), -1)
-    return jnp.any((jnp.abs(s[:, None] - s[None, :]) <= DUPLICATE * scale) & lower, axis=1)
+    same = (jnp.abs(s[:, None] - s[None, :]) <= DUPLICATE * scale) & lower
+    if x is not None:
+        same = same & (mac(x[:, None, :], x[None, :, :]) >= MAC_MIN)
+    return jnp.any(same, axis=1)
 
 
 def separate_duplicates(method, system, spline, scale, V, s, x, x_prev, converged):
     """Restart the later of two branches that converged to the same root: from the mirror
     image of the root, and failing that by :func:`eig_pick` from the branch's previous
-    eigenvector, avoiding the other branches' roots (a jump at a narrow veering). One branch
+    eigenvector, avoiding the other branches' roots (a jump at a narrow veering), unless that
+    lands on another branch's root (same root and eigenvector, :func:`_duplicates`). One branch
     per speed is re-seeded (a further duplicate at the same speed stays flagged): the
     eigen-decompositions are the expensive part. All of it sits behind one :func:`only_if`,
     so a speed without duplicates costs the comparison and no more."""
     n_b = s.shape[0]
 
     def separate():
-        dup = _duplicates(s, scale)
+        dup = _duplicates(s, scale, x)
         # Mirror image (-conj s, conj x): exact for the pair of roots of real aerodynamics.
         s_m, x_m, ok_m = jax.vmap(lambda s0, x0: _solve_root(method, system, spline, V, s0, x0, scale))(
             -jnp.conj(s), jnp.conj(x))
         s_1 = jnp.where(dup, s_m, s)
         x_1 = jnp.where(dup[:, None], x_m / jnp.linalg.norm(x_m, axis=1, keepdims=True), x)
         ok = jnp.where(dup, ok_m, True)
-        still = _duplicates(s_1, scale)
+        still = _duplicates(s_1, scale, x_1)
         others = jnp.where(jnp.eye(n_b, dtype=bool), jnp.inf + 0j, s_1[None, :])  # row j: all but j
         j = jnp.argmax(still)
         s_j, x_j, ok_j = only_if(jnp.any(still), lambda: eig_pick(
             method, system, spline, V, s_1[j], x_prev[j], others[j], scale), (s_1[j], x_1[j], ok[j]))
-        pick = still & (jnp.arange(n_b) == j)
+        # A re-seed that lands on another branch's root is refused (the branch stays flagged):
+        # taken, the other branch, which owns the root, would be the one restarted next.
+        x_jn = x_j / jnp.linalg.norm(x_j)
+        clash = jnp.any((jnp.abs(s_j - others[j]) <= DUPLICATE * scale)
+                        & (mac(x_jn[None, :], x_1) >= MAC_MIN))
+        pick = still & (jnp.arange(n_b) == j) & ~clash
         s_2 = jnp.where(pick, s_j, s_1)
-        x_2 = jnp.where(pick[:, None], (x_j / jnp.linalg.norm(x_j))[None, :], x_1)
-        return s_2, x_2, jnp.where(pick, ok_j, ok) & ~_duplicates(s_2, scale)
+        x_2 = jnp.where(pick[:, None], x_jn[None, :], x_1)
+        return s_2, x_2, jnp.where(pick, ok_j, ok) & ~_duplicates(s_2, scale, x_2)
 
-    s, x, ok = only_if(jnp.any(_duplicates(s, scale)), separate, (s, x, jnp.ones(n_b, dtype=bool)))
+    s, x, ok = only_if(jnp.any(_duplicates(s, scale, x)), separate, (s, x, jnp.ones(n_b, dtype=bool)))
     return s, x, converged & ok
 
 

@@ -36,7 +36,7 @@ stub_pylon         90     1.0 m   determ.   empty pylon (stub)
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 from jax import Array
@@ -99,7 +99,8 @@ class StoreFE:
 
 def store_fe(name: str, hard_point: Any = (0.0, 0.0, 0.0), fuel: float | None = None,
              k_trans: float = K_TRANS, k_roll: float = K_ROLL,
-             k_pitch: float = K_PITCH) -> StoreFE:
+             k_pitch: float = K_PITCH, pylon: Mapping[str, float] | None = None,
+             connector: Mapping[str, float] | None = None) -> StoreFE:
     """Build a catalog store hanging from a forward hard point at ``hard_point``.
 
     Args:
@@ -108,6 +109,12 @@ def store_fe(name: str, hard_point: Any = (0.0, 0.0, 0.0), fuel: float | None = 
             :data:`SPACING` aft.
         fuel: fuel fraction 0..1 (tanks only; default from the name, else full).
         k_trans, k_roll, k_pitch: attachment spring stiffnesses [N/m, N m/rad].
+        pylon: section of the pylon's three beams P1-P2, P1-P3, P2-P3 (keys of
+            :data:`PYLON`, ``EA`` [N], ``GJ``, ``EI_y``, ``EI_z`` [N m^2]; missing keys from
+            :data:`PYLON`). connector: the same for the beam P3-body (the ejector rack
+            to the store's middle body node, a vertical beam); its ``EI_y`` resists the
+            store's pitch relative to the pylon, its ``GJ`` (torsion about the vertical) the
+            store's yaw. The stiffness matrix is linear in each of them.
     """
     base = "tank" if name in FUEL_STATES else name
     if base not in CATALOG:
@@ -121,6 +128,16 @@ def store_fe(name: str, hard_point: Any = (0.0, 0.0, 0.0), fuel: float | None = 
     for fname, v in (("k_trans", k_trans), ("k_roll", k_roll), ("k_pitch", k_pitch)):
         if not float(v) > 0:
             raise InputError(f"{fname}: expected a positive stiffness, got {v!r}")
+    sections = {}
+    for fname, sec in (("pylon", pylon), ("connector", connector)):
+        sec = dict(sec or {})
+        bad = sorted(set(sec) - set(PYLON))
+        if bad:
+            raise InputError(f"{fname}: unknown section key {bad[0]!r}; keys: {sorted(PYLON)}")
+        for key, v in sec.items():
+            if not float(v) >= 0:
+                raise InputError(f"{fname}: expected a non-negative {key}, got {v!r}")
+        sections[fname] = dict(PYLON, **{k: float(v) for k, v in sec.items()})
     p = np.asarray(hard_point, dtype=float)
     x_mid = p[0] + SPACING / 2
     z_body = p[2] - c["drop"]
@@ -128,8 +145,8 @@ def store_fe(name: str, hard_point: Any = (0.0, 0.0, 0.0), fuel: float | None = 
     X = np.array([p, p + (SPACING, 0, 0), p, p + (SPACING, 0, 0),
                   (x_mid, p[1], p[2] - 0.6 * c["drop"])]
                  + [(x, p[1], z_body) for x in xs])
-    py = dict(PYLON, mass=c["pylon"] / (SPACING + 2 * 0.6 * c["drop"]), inertia=(0.5, 0, 0),
-              orientation=(0.0, 1.0, 0.0))
+    py = dict(sections["pylon"], mass=c["pylon"] / (SPACING + 2 * 0.6 * c["drop"]),
+              inertia=(0.5, 0, 0), orientation=(0.0, 1.0, 0.0))
     beams = [dict(nodes=(2, 3), **py), dict(nodes=(2, 4), **py), dict(nodes=(3, 4), **py)]
     r = c["radius"]
     body_mass = c["body"] + fuel * c["fuel"]
@@ -137,7 +154,7 @@ def store_fe(name: str, hard_point: Any = (0.0, 0.0, 0.0), fuel: float | None = 
                 mass=1.0, inertia=(0.5 * r * r, 0.25 * r * r, 0.25 * r * r))
     beams += [dict(nodes=(5 + i, 6 + i), **body) for i in range(N_BODY - 1)]
     mid = 5 + N_BODY // 2
-    beams.append(dict(nodes=(4, mid), **dict(PYLON, mass=5.0, inertia=(0.1, 0, 0),
+    beams.append(dict(nodes=(4, mid), **dict(sections["connector"], mass=5.0, inertia=(0.1, 0, 0),
                                              orientation=(0.0, 1.0, 0.0))))
     # body mass lumped on its nodes, each with a rod's share of the pitch/yaw inertia
     share = body_mass / N_BODY

@@ -26,8 +26,8 @@ Per configuration (an integer catalog index per station):
    positions), the first grid interval where the damping of ANY branch rises through
    ``DETECTION_TOL`` (:func:`first_rise`), whatever the other branches do there: one may be
    already slightly unstable (a nearly neutral store mode, ``g ~ 1e-5`` from the path's first
-   point on), one may restabilise in the same interval. That interval is bisected on that
-   branch, then refined by Newton's method on the *tabulated* harmonic flutter equation
+   point on), one may restabilise in the same interval. That interval is bisected on the
+   branches that rise in it (the first zero of any of them), then refined by Newton's method on the *tabulated* harmonic flutter equation
    ``(-omega^2 I + (1 + i g) diag(omega_j^2) - q(t) X_A^T Q_AA(omega b / V(t)) X_A) x = 0`` in
    ``(t, omega)`` (:func:`~jaxelastic.flutter.newton.null_newton`), so the flutter point is
    that of the tabulated GAF to 1e-12, the same for the p-k, g and k methods (DESIGN.md),
@@ -63,9 +63,9 @@ Method of step 3 (:data:`METHODS`, ``SweepModel.method``): the roots on the path
   (:func:`jaxelastic.flutter.pk.initial_roots`, k iterated to consistency, polished by
   Newton), two modes that picked the same root separated (:func:`pk_roots_at`), for ``"g"`` the g-method's reduced-frequency sweep
   (:func:`jaxelastic.flutter.g.roots_at_speed`). The onset interval is not bisected (each
-  bisection would be a full solve): Newton starts from the zero of the rising branch's damping
-  interpolated linearly between the two grid points, at that branch's frequency and
-  eigenvector at the upper point.
+  bisection would be a full solve): Newton starts from the zero of a rising branch's damping
+  interpolated linearly between the two grid points (of several, the first), at that branch's
+  frequency and eigenvector at the upper point.
 
 Steps 4-5 (refinement on the tabulated harmonic equation, acceptance window, outputs) are the
 same code for all three, so a confirmed onset is the same flutter point whichever method found
@@ -335,20 +335,17 @@ def track_roots(s: Array) -> Array:
 
 
 def first_rise(g: Array, tol: float) -> tuple[Array, Array, Array]:
-    """``(i, b, found)``: the first grid interval ``[i, i + 1]`` in which the damping of a
-    branch, ``g (n_points, m)`` (columns followed by :func:`track_roots`), rises through
-    ``tol`` (``g[i, b] < tol <= g[i + 1, b]``), the branch ``b`` that does (of several, the one
-    whose linearly interpolated crossing is first), and whether there is one (else ``i = b =
-    0``). Identity of a branch matters only inside the interval: any other branch may already
-    be unstable, or restabilise in the same interval."""
-    lo, hi = g[:-1], g[1:]
-    rise = (lo < tol) & (hi >= tol)
+    """``(i, rising, found)``: the first grid interval ``[i, i + 1]`` in which the damping of
+    a branch, ``g (n_points, m)`` (columns followed by :func:`track_roots`), rises through
+    ``tol`` (``g[i, b] < tol <= g[i + 1, b]``), the ``(m,)`` mask of the branches that do
+    there, and whether there is one (else ``i = 0``). Identity of a branch matters only
+    inside the interval: any other branch may already be unstable, or restabilise in the same
+    interval. Which rising branch is the onset is left to the caller (the state-space method
+    bisects on all of them)."""
+    rise = (g[:-1] < tol) & (g[1:] >= tol)
     any_rise = jnp.any(rise, axis=1)
-    found = jnp.any(any_rise)
     i = jnp.argmax(any_rise)
-    frac = jnp.where(rise[i], (tol - lo[i]) / jnp.where(rise[i], hi[i] - lo[i], 1.0), jnp.inf)
-    return i, jnp.argmin(frac), found
-
+    return i, rise[i], jnp.any(any_rise)
 
 def project_on_modes(XA: Array, Q: Array, fit: RationalFit | None) -> tuple[Array, RationalFit | None]:
     """The aircraft GAF ``Q (n_k, n_A, n_A)`` and its fit projected on coupled modes whose
@@ -440,28 +437,39 @@ def evaluate_condition(model: SweepModel, omega2: Array, Qr: Array, fit_r: Ratio
     perm = track_roots(s_grid)
     s_tr = jnp.take_along_axis(s_grid, perm, axis=1)
     g_tr = jnp.take_along_axis(g_all, perm, axis=1)
-    i, b, found = first_rise(g_tr, DETECTION_TOL)
+    i, rising, found = first_rise(g_tr, DETECTION_TOL)
     unstable_start = G[0] >= DETECTION_TOL
-    g_lo, g_hi = g_tr[i, b], g_tr[i + 1, b]
+    g_lo, g_hi = g_tr[i], g_tr[i + 1]
     if method == STATE_SPACE:
+        # Bisection on the branches that rise in the interval (each followed to the root
+        # nearest its interpolated position): the first zero of any of them. Which one
+        # rises first is not told by linear interpolation of two grid values: two 5.15 and
+        # 5.25 Hz branches of S1=tank_half,S2=tank_full,S3=heavy_missile,S4=- (Mach 0.9)
+        # rise in one interval with interpolated crossings 0.705 and 0.707 of it, and the
+        # 5.15 Hz one, curving, crosses at 0.13.
         def bisect(_, ends):
             lo, hi, s_lo, s_hi = ends
             mid = 0.5 * (lo + hi)
             w = roots(mid)
-            s_mid = w[jnp.argmin(jnp.abs(w - 0.5 * (s_lo + s_hi)))]  # the branch at mid
-            up = _oscillatory_damping(s_mid, model.f_min) >= 0.0
+            near = jnp.argmin(jnp.abs(w[None, :] - 0.5 * (s_lo + s_hi)[:, None]), axis=1)
+            s_mid = w[near]                                  # each branch at mid
+            up = jnp.any(rising & (_oscillatory_damping(s_mid, model.f_min) >= 0.0))
             return (jnp.where(up, lo, mid), jnp.where(up, mid, hi),
                     jnp.where(up, s_lo, s_mid), jnp.where(up, s_mid, s_hi))
 
         _, t0, _, s_end = lax.fori_loop(0, BISECTIONS, bisect,
-                                        (t_grid[i], t_grid[i + 1], s_tr[i, b], s_tr[i + 1, b]))
+                                        (t_grid[i], t_grid[i + 1], s_tr[i], s_tr[i + 1]))
+        b = jnp.argmax(jnp.where(rising, _oscillatory_damping(s_end, model.f_min), -jnp.inf))
         w, vec = roots(t0, vectors=True)
-        j = jnp.argmin(jnp.abs(w - s_end))
+        j = jnp.argmin(jnp.abs(w - s_end[b]))
         x0, omega0 = vec[:n, j], jnp.imag(w[j])
     else:
-        x0, omega0 = x_grid[i + 1, perm[i + 1, b]], jnp.imag(s_tr[i + 1, b])
+        # No bisection (each point a full solve): the rising branch whose damping's zero,
+        # interpolated linearly, comes first.
         frac = jnp.clip(-g_lo / jnp.where(g_hi > g_lo, g_hi - g_lo, 1.0), 0.0, 1.0)
-        t0 = t_grid[i] + frac * (t_grid[i + 1] - t_grid[i])
+        b = jnp.argmin(jnp.where(rising, frac, jnp.inf))
+        x0, omega0 = x_grid[i + 1, perm[i + 1, b]], jnp.imag(s_tr[i + 1, b])
+        t0 = t_grid[i] + frac[b] * (t_grid[i + 1] - t_grid[i])
 
     def harmonic(y):
         V, rho = path(model.kind, mach, rho_f, y[0])

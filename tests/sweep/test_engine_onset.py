@@ -179,8 +179,9 @@ def test_restabilisation_and_onset_in_the_same_interval_is_an_onset():
     g_tr = jnp.take_along_axis(_damping(s), track_roots(s), axis=1)
     count = np.sum(np.asarray(g_tr) >= DETECTION_TOL, axis=1)
     assert np.all(count == 1)  # identity-free: no change in the number of unstable roots
-    i, b, found = first_rise(g_tr, DETECTION_TOL)
-    assert bool(found) and int(i) == 6
+    i, rising, found = first_rise(g_tr, DETECTION_TOL)
+    assert bool(found) and int(i) == 6 and int(rising.sum()) == 1
+    b = int(np.argmax(rising))
     assert float(g_tr[7, b]) == pytest.approx(0.02) and float(g_tr[6, b]) == pytest.approx(-0.02)
 
 

@@ -1,22 +1,29 @@
-"""Clearance optimisation: the smallest store ballasts that clear every configuration.
+"""Clearance optimisation: the smallest store changes that clear every configuration.
 
-Design variables. A point ballast mass ``m_b`` [kg] on one body node of a catalog store
-(:class:`StoreBallast`), the same store wherever the catalog carries it: the store's FE mass
-matrix becomes ``M_s(m_b) = M_s + m_b P`` (``P`` ones on the node's three translations, the
-lumped-mass term of :func:`jaxelastic.models.stores.store_fe`), and its clamped modes, its
-padded catalog entry and the coupling table of seed 000 Eqs. (11)-(14) are recomputed from it
-(:func:`design_model`), all traceable, so the coupled modes of every configuration are
-differentiable in ``m_b``. A store with mass variants (the tank's fuel states) carries the
-same ballast in each: the variants reuse the ballasted first variant's clamped modes with
-their own mass matrix plus ``m_b P``, as the store database reuses them (seed 000 Eq. 11;
-:func:`store_ballast`). A design is one :class:`StoreBallast` or a sequence of them, one mass
-variable each. Which stores and where is decided by measurement on the built-in fighter
-(docs/clearance-optimisation.md): the failing configurations carry the heavy missile (CG
-0.15 m ahead of the hard-point mid point), full or half tanks inboard (CG 0.10 m aft), or a
-bomb at S2/S3 (CG 0.05 m aft); ballast at the tail raises the margins of the missile and tank
-cases (their ~4-5 Hz onsets), nose ballast does not clear them, while the bomb cases (17-19 Hz
-onsets) are cleared by nose ballast; a stiffer missile attachment saturates well below the
-required margin. The objective is the mass added.
+Design variables, each acting on one catalog store wherever the catalog carries it:
+
+* a point ballast mass ``m_b`` [kg] on one body node (:class:`StoreBallast`): the store's FE
+  mass matrix becomes ``M_s + m_b P`` (``P`` ones on the node's three translations, the
+  lumped-mass term of :func:`jaxelastic.models.stores.store_fe`);
+* a change ``x`` [%] of one section stiffness of its pylon (:class:`StoreStiffness`): the
+  stiffness matrix becomes ``K_s + sign (x / 100) dK``, exact because a beam's stiffness is
+  linear in its section properties; the connector's ``EI_y`` is the store's pitch stiffness
+  on the pylon, its ``GJ`` the yaw stiffness (a soft pitch connector is the "decoupler
+  pylon" of store flutter, Reed, Foughner and Runyan, NASA TP-1617, 1980).
+
+The store's clamped modes, its padded catalog entry and the coupling table of seed 000 Eqs.
+(11)-(14) are recomputed from the changed matrices (:func:`design_model`,
+:func:`store_entries`), all traceable, so the coupled modes of every configuration are
+differentiable in the design. A store with mass variants (the tank's fuel states) carries
+the same change in each: the variants reuse the changed first variant's clamped modes with
+their own mass matrix plus ``m_b P``, as the store database reuses them (seed 000 Eq. 11).
+A design is one variable or a sequence of them (several may act on one store). Which
+stores and which variables is decided by measurement on the built-in fighter
+(docs/clearance-optimisation.md): one ballast per store kind moves the failures into the
+multi-heavy-store loadings; softening the heavy missile's and the tank's pitch connectors
+(store pitch frequency below the wing's, 2.9 and 2.4 Hz) with a nose ballast on the bomb
+clears them. The objective is ``sum_i z_i``, ``z = value / s``: with the default ``s`` =
+100, 1 kg of ballast weighs as 1 % of stiffness change.
 
 Margin. For configuration ``i`` and condition ``j`` the normalised margin is
 
@@ -57,13 +64,17 @@ Lagrangian for an inequality (Nocedal and Wright, Numerical Optimization, 2nd ed
                                           psi = -lam^2 / (2 pen)     otherwise,
     lam <- max(0, lam + pen c)  after each inner minimisation, starting from the least-squares
     multiplier estimate ``lam = (grad f . grad KS) / |grad KS|^2`` at the starting point
-    (Sect. 18.3). Inner iterations: one margin evaluation each (no line search: every
-    evaluation is a sweep of the batch with its tangents), the damped Gauss-Newton step of
-    ``L`` with ``c`` linearised,
+    (Sect. 18.3). Inner iterations: one margin evaluation each (every evaluation is a sweep
+    of the batch with its tangents), the damped Gauss-Newton step of ``L`` with ``c``
+    linearised, within a trust radius ``r`` (``max_step`` at each multiplier update),
 
-    (pen [c >= -lam/pen] g g^T + I / max_step) d = -grad L,   g = grad KS,
+    (pen [c >= -lam/pen] g g^T + I / r) d = -grad L,   g = grad KS,
 
-    each component of ``d`` capped at ``max_step``, the ballasts projected on ``m >= 0``.
+    each component of ``d`` capped at ``r``, the variables projected on ``0 <= z <= upper``.
+    The margins are discontinuous in the design (onsets appear and leave the path), so a
+    step whose point raises ``L`` is rejected: the iteration returns to the last accepted
+    point and halves ``r``. The result is the accepted iterate of least ``sum z`` whose
+    active-set minimum margin (the true minimum, not ``KS``) reaches the target, if any.
     Where the penalty is inactive ``L`` is linear and the step is ``-max_step grad L``. (Optax
     L-BFGS with unit steps, used before, broke down there: zero change of the gradient, no
     curvature, and a full-catalog run stepped every ballast by +-50 kg back and forth.)
@@ -104,8 +115,21 @@ REQUIRED_MARGIN = 1.15
 BODY_NODE = {"nose": 5, "cg": 5 + N_BODY // 2, "tail": 5 + N_BODY - 1}  # models.stores layout
 
 
+class _StoreVariable:
+    """What the design variables share: the catalog entries they act on (``entry`` and the
+    names of ``variants``)."""
+
+    entry: str
+    variants: tuple
+
+    @property
+    def entries(self) -> tuple[str, ...]:
+        """Every catalog entry that carries the change."""
+        return (self.entry,) + tuple(name for name, _ in self.variants)
+
+
 @dataclass(frozen=True)
-class StoreBallast:
+class StoreBallast(_StoreVariable):
     """Design variable: a point ballast mass [kg] on one body node of a catalog store.
 
     Attributes:
@@ -133,9 +157,12 @@ class StoreBallast:
                              f"{self.position!r}")
 
     @property
-    def entries(self) -> tuple[str, ...]:
-        """Every catalog entry that carries the ballast."""
-        return (self.entry,) + tuple(name for name, _ in self.variants)
+    def label(self) -> str:
+        """What the variable changes (distinct variables of one store differ in it)."""
+        return f"ballast at the {self.position}"
+
+    unit = "kg"
+    upper = np.inf  # no upper bound on the ballast
 
     @property
     def pattern(self) -> np.ndarray:
@@ -146,17 +173,104 @@ class StoreBallast:
             P[i, i] = 1.0
         return P
 
+    def increments(self, mass: Array | float) -> tuple[Array | float, Array | float]:
+        """``(dK_s, dM_s)`` of ``mass`` kg: ``(0, m_b P)``, in every mass variant."""
+        return 0.0, mass * jnp.asarray(self.pattern)
+
     def modes(self, mass: Array | float) -> StoreModes:
         """Clamped modes of the ballasted store (traceable in ``mass``)."""
-        M = jnp.asarray(self.store.M) + mass * jnp.asarray(self.pattern)
-        return clamped_modes(replace(self.store, M=M), self.n_modes)
+        return store_entries((self,), [mass])[0][1]
 
     def catalog_entries(self, mass: Array | float) -> list[tuple[str, StoreModes]]:
         """``(entry name, StoreModes)`` of every entry carrying ``mass`` kg (traceable)."""
-        base = self.modes(mass)
-        P = jnp.asarray(self.pattern)
-        return [(self.entry, base)] + [(name, store_with_mass(base, jnp.asarray(fe.M) + mass * P))
-                                       for name, fe in self.variants]
+        return store_entries((self,), [mass])
+
+
+STIFFNESS_SECTIONS = ("connector", "pylon")
+
+
+@dataclass(frozen=True, eq=False)
+class StoreStiffness(_StoreVariable):
+    """Design variable: a change of one section stiffness of a catalog store's pylon, in
+    per cent of its nominal value, the same store wherever the catalog carries it.
+
+    The store's stiffness matrix is linear in each section property ``p`` (beam elements), so
+    ``K_s(x) = K_s + sign (x / 100) dK``, ``dK = K_s(p = 2 p_0) - K_s(p_0)`` the nominal
+    contribution of ``p`` (exact, no linearisation); ``sign`` -1 softens, +1 stiffens, and
+    ``x >= 0`` [%] is the design variable. Softening is bounded by :attr:`upper` (99 %: the
+    section keeps 1 % of its stiffness). The connector's ``EI_y`` is the store's pitch
+    stiffness relative to the pylon, its ``GJ`` the yaw stiffness
+    (:func:`jaxelastic.models.stores.store_fe`): the classical store-flutter lever is the
+    separation of the store's pitch and yaw frequencies from the wing's (a soft "decoupler"
+    pylon, Reed, Foughner and Runyan, NASA TP-1617, 1980). Variants (a tank's fuel states)
+    reuse the changed modes with their own mass (seed 000 Eq. 11).
+
+    Attributes:
+        entry, store, n_modes, variants: as :class:`StoreBallast`.
+        section: ``"connector"`` (the pylon-to-body beam) or ``"pylon"`` (the three pylon
+            beams). key: the section property (``EA``, ``GJ``, ``EI_y``, ``EI_z``).
+        sign: -1 (soften) or +1 (stiffen). dK: ``(n_s, n_s)`` the property's nominal
+            contribution to ``K_s`` (:func:`store_stiffness` computes it).
+    """
+
+    entry: str
+    store: StoreFE
+    section: str
+    key: str
+    sign: float
+    dK: np.ndarray
+    n_modes: int = 6
+    variants: tuple = ()
+
+    unit = "%"
+
+    @property
+    def upper(self) -> float:
+        """Largest change [%]: 99 for a softening, unbounded for a stiffening."""
+        return 99.0 if self.sign < 0 else np.inf
+
+    @property
+    def label(self) -> str:
+        return f"{self.section} {self.key} {'softened' if self.sign < 0 else 'stiffened'}"
+
+    def increments(self, percent: Array | float) -> tuple[Array | float, Array | float]:
+        """``(dK_s, dM_s)`` of a change of ``percent`` %: ``(sign percent / 100 dK, 0)``."""
+        return self.sign * percent / 100.0 * jnp.asarray(self.dK), 0.0
+
+
+def store_stiffness(catalog: Catalog, store: str, hard_point: Any, section: str, key: str,
+                    sign: float = -1.0, n_modes: int = 6) -> StoreStiffness:
+    """A :class:`StoreStiffness` of catalog store ``store`` (every mass variant), built as
+    :func:`jaxelastic.sweep.stores.store_database` builds the store (same ``hard_point``).
+
+    Raises:
+        InputError: an unknown ``store``, ``section``, ``key``, or a ``sign`` not +-1.
+    """
+    from jaxelastic.models.stores import PYLON
+
+    if section not in STIFFNESS_SECTIONS:
+        raise InputError(f"section: expected one of {', '.join(STIFFNESS_SECTIONS)}, got "
+                         f"{section!r}")
+    if key not in PYLON:
+        raise InputError(f"key: expected one of {', '.join(PYLON)}, got {key!r}")
+    if sign not in (-1, 1, -1.0, 1.0):
+        raise InputError(f"sign: expected -1 (soften) or +1 (stiffen), got {sign!r}")
+    fes = _store_fes(catalog, store, hard_point)
+    name, fe = fes[0]
+    entry = next(e for e in catalog.entries if e.name == name)
+    doubled = store_fe(entry.model, hard_point, fuel=entry.fuel,
+                       **{section: {key: 2.0 * PYLON[key]}})
+    dK = np.asarray(doubled.K) - np.asarray(fe.K)
+    return StoreStiffness(name, fe, section, key, float(sign), dK, n_modes, tuple(fes[1:]))
+
+
+def _store_fes(catalog: Catalog, store: str, hard_point: Any) -> list[tuple[str, StoreFE]]:
+    """``(entry name, StoreFE)`` of every mass variant of catalog store ``store``."""
+    entries = [e for e in catalog.entries if e.store == store]
+    if not entries:
+        raise InputError(f"store: {store!r} is not in the catalog; its stores: "
+                         f"{sorted({e.store for e in catalog.entries})}")
+    return [(e.name, store_fe(e.model, hard_point, fuel=e.fuel)) for e in entries]
 
 
 def store_ballast(catalog: Catalog, store: str, hard_point: Any, position: str = "tail",
@@ -168,26 +282,47 @@ def store_ballast(catalog: Catalog, store: str, hard_point: Any, position: str =
     Raises:
         InputError: ``store`` is not a store of the catalog (naming ``store``).
     """
-    entries = [e for e in catalog.entries if e.store == store]
-    if not entries:
-        raise InputError(f"store: {store!r} is not in the catalog; its stores: "
-                         f"{sorted({e.store for e in catalog.entries})}")
-    fes = [(e.name, store_fe(e.model, hard_point, fuel=e.fuel)) for e in entries]
+    fes = _store_fes(catalog, store, hard_point)
     return StoreBallast(fes[0][0], fes[0][1], position, n_modes, tuple(fes[1:]))
 
 
-def as_design(design: StoreBallast | Sequence[StoreBallast]) -> tuple[StoreBallast, ...]:
-    """A design as a tuple of :class:`StoreBallast` (one mass variable each).
+Variable = StoreBallast | StoreStiffness
+
+
+def as_design(design: Variable | Sequence[Variable]) -> tuple[Variable, ...]:
+    """A design as a tuple of variables (:class:`StoreBallast`, :class:`StoreStiffness`; one
+    value each). Several variables may act on one store (they then share its entries).
 
     Raises:
-        InputError: an empty design, or two variables on the same catalog entry.
+        InputError: an empty design, two identical variables, or variables of one store
+        with different entries.
     """
-    ds = (design,) if isinstance(design, StoreBallast) else tuple(design)
-    names = [n for d in ds for n in d.entries]
-    if not ds or len(set(names)) != len(names):
-        raise InputError(f"design: expected StoreBallast variables on distinct catalog "
-                         f"entries, got {names}")
+    ds = (design,) if isinstance(design, (StoreBallast, StoreStiffness)) else tuple(design)
+    keys = [(d.entry, d.label) for d in ds]
+    by_store: dict = {}
+    for d in ds:
+        by_store.setdefault(d.entry, d.entries)
+    overlap = [n for n in {n for d in ds for n in d.entries}
+               if sum(n in e for e in by_store.values()) > 1]
+    if (not ds or len(set(keys)) != len(keys) or overlap
+            or any(by_store[d.entry] != d.entries for d in ds)):
+        raise InputError(f"design: expected distinct StoreBallast/StoreStiffness variables, "
+                         f"got {[f'{e}: {lab}' for e, lab in keys]}")
     return ds
+
+
+def store_entries(design: Sequence[Variable], values: Sequence) -> list[tuple[str, StoreModes]]:
+    """``(entry name, StoreModes)`` of every catalog entry the variables of one store act on
+    (traceable in ``values``): the store's clamped modes from ``K_s + sum dK``,
+    ``M_s + sum dM`` (:meth:`StoreBallast.increments`, :meth:`StoreStiffness.increments`),
+    and its mass variants on those modes with their own mass plus ``sum dM``."""
+    first = design[0]
+    dK = sum(d.increments(v)[0] for d, v in zip(design, values))
+    dM = sum(d.increments(v)[1] for d, v in zip(design, values))
+    base = clamped_modes(replace(first.store, K=jnp.asarray(first.store.K) + dK,
+                                 M=jnp.asarray(first.store.M) + dM), first.n_modes)
+    return [(first.entry, base)] + [(name, store_with_mass(base, jnp.asarray(fe.M) + dM))
+                                    for name, fe in first.variants]
 
 
 def with_entry(catalog: StoreCatalog, name: str, store: StoreModes) -> StoreCatalog:
@@ -216,19 +351,21 @@ def with_entry(catalog: StoreCatalog, name: str, store: StoreModes) -> StoreCata
 
 
 def design_model(model: SweepModel, catalog: StoreCatalog,
-                 design: StoreBallast | Sequence[StoreBallast], mass: Array | float) -> SweepModel:
-    """The sweep model of the fighter with the design's ballast: ``mass`` kg on a single
-    :class:`StoreBallast`, or ``mass`` ``(n,)`` kg on a sequence of ``n`` of them; the
-    coupling table rebuilt from the ballasted stores' clamped modes (differentiable in
-    ``mass``; the GAF tables and their fits do not depend on store masses, module doc of
-    :mod:`jaxelastic.sweep.engine`)."""
+                 design: Variable | Sequence[Variable], mass: Array | float) -> SweepModel:
+    """The sweep model of the fighter with the design: ``mass`` the value of a single
+    variable (ballast [kg], stiffness change [%]), or ``(n,)`` values of a sequence of ``n``
+    of them; the coupling table rebuilt from the changed stores' clamped modes
+    (differentiable in ``mass``; the GAF tables and their fits do not depend on store masses
+    or pylon stiffness, module doc of :mod:`jaxelastic.sweep.engine`)."""
     ds = as_design(design)
-    masses = [mass] if isinstance(design, StoreBallast) else list(jnp.asarray(mass))
+    single = isinstance(design, (StoreBallast, StoreStiffness))
+    masses = [mass] if single else list(jnp.asarray(mass))
     if len(masses) != len(ds):
-        raise InputError(f"mass: expected {len(ds)} ballast masses, got {len(masses)}")
+        raise InputError(f"mass: expected {len(ds)} design values, got {len(masses)}")
     cat = catalog
-    for d, m in zip(ds, masses):
-        for name, store in d.catalog_entries(m):
+    for entry in dict.fromkeys(d.entry for d in ds):
+        group = [(d, m) for d, m in zip(ds, masses) if d.entry == entry]
+        for name, store in store_entries([d for d, _ in group], [m for _, m in group]):
             cat = with_entry(cat, name, store)
     return replace(model, table=coupling_table(model.table.aircraft, cat))
 
@@ -328,7 +465,7 @@ def ks_min(x: Array, rho: float, mask: Array | None = None) -> Array:
 
 
 def aggregated_margin(model: SweepModel, catalog: StoreCatalog,
-                      design: StoreBallast | Sequence[StoreBallast], indices: Array,
+                      design: Variable | Sequence[Variable], indices: Array,
                       mass: Array, required: float = REQUIRED_MARGIN, rho: float = 100.0,
                       mask: Array | None = None) -> tuple[Array, dict]:
     """``KS(mu)`` of the normalised margins ``mu = margin / required`` of ``indices``
@@ -356,8 +493,9 @@ class OptimisationResult:
         ``(n,)`` array for a sequence of them. ks: ``KS(mu)`` there. min_margin: ``min`` of
         the (unnormalised) margins there. converged: the stopping test was met.
         history: one dict per inner iteration (``outer``, ``inner``, ``mass``, ``ks``,
-        ``dks`` [1/kg], ``min_margin``, ``lagrangian``, ``lam``, ``confirmed`` fraction), the
-        values at ``mass`` before the iteration's step.
+        ``dks`` [1/kg], ``min_margin``, ``lagrangian``, ``lam``, ``radius`` (the trust
+        radius), ``rejected`` (the point raised ``L`` and was left), ``confirmed``
+        fraction), the values at ``mass`` before the iteration's step.
         margin, found, confirmed: ``(n_cfg, n_c)`` per-case results at the end.
     """
 
@@ -372,38 +510,46 @@ class OptimisationResult:
 
 
 class _Solver:
-    """One compiled augmented-Lagrangian iteration on a batch of fixed size (module doc):
-    ``step(z, lam, pen, rows, mask)`` evaluates ``KS`` and its gradient on the rows where
-    ``mask`` holds and takes one capped, damped Gauss-Newton step of ``L``; compiled once per batch
-    size, so that a growing active set padded to a fixed capacity reuses one compilation."""
+    """The augmented-Lagrangian iterations on a batch of fixed size (module doc):
+    ``evaluate(z, lam, pen, rows, mask)`` (compiled once per batch size, so that a growing
+    active set padded to a fixed capacity reuses one compilation) gives ``L``, ``KS`` and
+    its gradient on the rows where ``mask`` holds; :meth:`direction` the capped, damped
+    Gauss-Newton step of ``L`` within a trust radius."""
 
     def __init__(self, model: SweepModel, catalog: StoreCatalog,
-                 design: StoreBallast | Sequence[StoreBallast], scale: float, required: float,
+                 design: Variable | Sequence[Variable], scale: float, required: float,
                  rho: float, max_step: float) -> None:
-        single = isinstance(design, StoreBallast)
+        single = isinstance(design, (StoreBallast, StoreStiffness))
         self.n = len(as_design(design))
-        self.scale, self.single = scale, single
+        self.scale, self.single, self.max_step = scale, single, max_step
+        self.required = required
+        self.upper = np.asarray([d.upper for d in as_design(design)]) / scale
 
         def ks(z, rows, mask):
             mass = z[0] * scale if single else z * scale
             return aggregated_margin(model, catalog, design, rows, mass, required, rho, mask)
 
-        def step(z, lam, pen, rows, mask):
-            # L = sum z + psi(c), c = 1 - KS(z): dL/dz = 1 - psi'(c) dKS/dz; the damped
-            # Gauss-Newton step of L with c linearised (module doc), capped at max_step
+        def evaluate(z, lam, pen, rows, mask):
             (k, aux), dk = jax.value_and_grad(ks, has_aux=True)(z, rows, mask)
-            c = 1.0 - k
-            on = c >= -lam / pen
-            value = jnp.sum(z) + _psi(c, lam, pen)
-            grad = 1.0 - jnp.where(on, lam + pen * c, 0.0) * dk
-            H = jnp.where(on, pen, 0.0) * jnp.outer(dk, dk) + jnp.eye(z.shape[0]) / max_step
-            d = jnp.clip(-jnp.linalg.solve(H, grad), -max_step, max_step)
-            return z + d, value, k, dk, aux
+            return jnp.sum(z) + _psi(1.0 - k, lam, pen), k, dk, aux
 
-        self.step = jax.jit(step)
+        self.evaluate = jax.jit(evaluate)
+
+    @staticmethod
+    def direction(k: float, dk: np.ndarray, lam: float, pen: float,
+                  radius: float) -> np.ndarray:
+        """``L = sum z + psi(c)``, ``c = 1 - KS``: ``dL/dz = 1 - psi'(c) dKS/dz``; the damped
+        Gauss-Newton step with ``c`` linearised, ``(pen [on] g g^T + I / radius) d = -dL/dz``,
+        each component capped at ``radius`` (module doc)."""
+        c = 1.0 - k
+        on = c >= -lam / pen
+        grad = 1.0 - (lam + pen * c if on else 0.0) * dk
+        H = (pen if on else 0.0) * np.outer(dk, dk) + np.eye(dk.size) / radius
+        return np.clip(-np.linalg.solve(H, grad), -radius, radius)
 
     def masses(self, z: Array) -> Any:
-        """The ballast [kg] of ``z``: a float for a single variable, else an array."""
+        """The design values (ballast [kg], stiffness change [%]) of ``z``: a float for a
+        single variable, else an array."""
         m = np.asarray(z) * self.scale
         return float(m[0]) if self.single else m
 
@@ -411,50 +557,84 @@ class _Solver:
                  inner: int, tol: float, log: Callable[[str], None] | None,
                  history: list) -> tuple[Array, bool, OptimisationResult]:
         """The augmented-Lagrangian loop from ``z`` (module doc), appending to ``history``;
-        returns the end point, the stopping test, and the result there (``mask``ed rows)."""
-        pen = jnp.asarray(float(penalty))
+        returns the end point, the stopping test, and the result there (``mask``ed rows).
+
+        Safeguards, because the margins are discontinuous in the design (onsets appear and
+        leave the path): a step that raises ``L`` (the same ``lam``, ``pen``) is rejected,
+        the iteration returns to the last accepted point and halves the trust radius (reset
+        to ``max_step`` at each multiplier update); and the end point is the accepted
+        iterate of least ``sum z`` whose active-set minimum margin reaches ``required`` (the
+        true minimum, not ``KS``) if there is one, else the last accepted point."""
+        pen = float(penalty)
         keep = np.asarray(mask)
 
         def fmt(z):
             return "  ".join(f"{m:8.3f}" for m in np.atleast_1d(self.masses(z)))
 
+        def at(z, lam):
+            value, k, dk, aux = self.evaluate(jnp.asarray(z), jnp.asarray(lam), jnp.asarray(pen),
+                                              rows, mask)
+            return float(value), float(k), np.asarray(dk), aux
+
         # start from the least-squares multiplier estimate grad f = lam grad KS (grad f = 1)
-        _, _, k, dk, _ = self.step(z, jnp.asarray(0.0), pen, rows, mask)
-        g = np.asarray(dk)
-        lam = jnp.asarray(max(0.0, g.sum() / (g @ g)) if g @ g > 0 else 0.0)
+        z = np.asarray(z, float)
+        _, k, g, aux = at(z, 0.0)
+        lam = max(0.0, g.sum() / (g @ g)) if g @ g > 0 else 0.0
         if log is not None:
-            log(f"start: ballast {fmt(z)} kg  KS {float(k):.5f}  dKS/dm "
-                f"{'  '.join(f'{x / self.scale:.4e}' for x in g)} per kg  lam {float(lam):.4f}")
+            log(f"start: {fmt(z)}  KS {k:.5f}  dKS/dz "
+                f"{'  '.join(f'{x / self.scale:.4e}' for x in g)} per unit  lam {lam:.4f}")
+        best = None  # (sum z, z, k, aux) of the best feasible accepted iterate
         converged = False
         for o in range(outer):
-            moved = np.inf
+            radius, moved = self.max_step, np.inf
+            value, k, dk, aux = at(z, lam)
+            z_acc, acc = z, (value, k, dk, aux)
             for i in range(inner):
-                z_new, value, k, dk, aux = self.step(z, lam, pen, rows, mask)
+                if i > 0:
+                    value, k, dk, aux = at(z, lam)
                 m = np.asarray(aux["margin"])[keep]
-                d = np.asarray(dk) / self.scale
-                history.append(dict(outer=o, inner=i, mass=_plain(self.masses(z)), ks=float(k),
+                rejected = value > acc[0] + 1e-12
+                d = dk / self.scale
+                history.append(dict(outer=o, inner=i, mass=_plain(self.masses(z)), ks=k,
                                     dks=float(d[0]) if self.single else d.tolist(),
-                                    min_margin=float(m.min()), lagrangian=float(value),
-                                    lam=float(lam), confirmed=float(np.mean(
-                                        np.asarray(aux["confirmed"])[keep]))))
+                                    min_margin=float(np.min(m)), lagrangian=value, lam=lam,
+                                    radius=radius, rejected=bool(rejected),
+                                    confirmed=float(np.mean(np.asarray(aux["confirmed"])[keep]))))
                 if log is not None:
-                    h = history[-1]
-                    log(f"outer {o} inner {i}: ballast {fmt(z)} kg  KS {h['ks']:.5f}  "
-                        f"min margin {h['min_margin']:.4f}  L {h['lagrangian']:.5f}  "
-                        f"lam {h['lam']:.4f}")
-                moved = float(np.max(np.abs(np.asarray(z_new - z))))
-                z = jnp.maximum(z_new, 0.0)
-                if moved <= tol:
+                    log(f"outer {o} inner {i}: {fmt(z)}  KS {k:.5f}  min margin "
+                        f"{np.min(m):.4f}  L {value:.5f}  lam {lam:.4f}  radius {radius:.3f}"
+                        + ("  rejected" if rejected else ""))
+                if rejected:
+                    radius /= 2
+                    z = z_acc
+                    value, k, dk, aux = acc
+                else:
+                    z_acc, acc = z, (value, k, dk, aux)
+                    if np.all(m >= self.required) and (best is None or z.sum() < best[0]):
+                        best = (z.sum(), z, k, aux)
+                if moved <= tol or radius <= tol:
                     break
-            c = 1.0 - float(k)
-            lam = jnp.maximum(0.0, lam + pen * c)
-            if abs(c) <= tol and moved <= tol and float(lam) > 0:
+                step = self.direction(k, dk, lam, pen, radius)
+                z_new = np.clip(z + step, 0.0, self.upper)
+                moved = float(np.max(np.abs(z_new - z)))
+                z = z_new
+            else:  # the inner loop's last step: evaluated here, kept if L does not rise
+                value, k, dk, aux = at(z, lam)
+                m = np.asarray(aux["margin"])[keep]
+                if value > acc[0] + 1e-12:
+                    z, (value, k, dk, aux) = z_acc, acc
+                elif np.all(m >= self.required) and (best is None or z.sum() < best[0]):
+                    best = (z.sum(), z, k, aux)
+            c = 1.0 - k
+            lam = max(0.0, lam + pen * c)
+            if abs(c) <= tol and moved <= tol and lam > 0:
                 converged = True
                 break
-        # the result at the end point: one more evaluation by the compiled step
-        _, _, k, _, aux = self.step(z, lam, pen, rows, mask)
+        feasible = np.all(np.asarray(aux["margin"])[keep] >= self.required)
+        if best is not None and (not feasible or best[0] < z.sum()):
+            _, z, k, aux = best
         m = np.asarray(aux["margin"])[keep]
-        return z, converged, OptimisationResult(
+        return jnp.asarray(z), converged, OptimisationResult(
             self.masses(z), float(k), float(m.min()), converged, history, m,
             np.asarray(aux["found"])[keep], np.asarray(aux["confirmed"])[keep])
 
@@ -464,7 +644,7 @@ def _plain(mass: Any) -> Any:
 
 
 def _check(model: SweepModel, catalog: StoreCatalog,
-           design: StoreBallast | Sequence[StoreBallast], indices: Any, mass0: Any,
+           design: Variable | Sequence[Variable], indices: Any, mass0: Any,
            **scalars: float) -> tuple[np.ndarray, np.ndarray]:
     """Validated ``indices`` and starting ``mass0`` (``(n,)``) of an optimisation."""
     indices = np.asarray(indices)
@@ -487,7 +667,7 @@ def _check(model: SweepModel, catalog: StoreCatalog,
 
 
 def clearance_optimisation(model: SweepModel, catalog: StoreCatalog,
-                           design: StoreBallast | Sequence[StoreBallast], indices: Any,
+                           design: Variable | Sequence[Variable], indices: Any,
                            mass0: Any = 50.0, scale: float = 100.0,
                            required: float = REQUIRED_MARGIN, rho: float = 100.0,
                            penalty: float = 50.0, outer: int = 4, inner: int = 4,
@@ -548,7 +728,7 @@ class ActiveSetResult:
 
 
 def active_set_clearance(model: SweepModel, catalog: StoreCatalog,
-                         design: StoreBallast | Sequence[StoreBallast], indices: Any,
+                         design: Variable | Sequence[Variable], indices: Any,
                          verify: Callable[[Any], np.ndarray], initial: Sequence[int],
                          capacity: int = 32, add: int = 8, rounds: int = 5,
                          mass0: Any = 50.0, scale: float = 100.0,

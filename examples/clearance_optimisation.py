@@ -1,13 +1,16 @@
-"""Clearance optimisation of the fighter catalog: the smallest store ballasts that clear every
-configuration to 1.15 V_D, found by an active-set loop and verified by independent full sweeps.
+"""Clearance optimisation of the fighter catalog: the smallest store changes (ballast masses,
+pylon stiffness changes) that clear every configuration to 1.15 V_D, found by an active-set
+loop and verified by independent full sweeps.
 
 1. The clearance sweep of the catalog (jaxelastic.sweep.run.run_sweep, DLM GAFs, Mach 0.8 and
    0.9 matched points): the baseline (or read back with --baseline FILE.h5, a store that
    run_sweep made with the same model: its fingerprint is checked).
-2. The flagged configurations (a margin below 1.15). The design (--design STORE:POSITION,...):
-   one point ballast per store, on the given body node, carried wherever the catalog carries
-   that store (a tank's ballast in each of its fuel states). Flagged configurations that
-   carry none of the design's stores do not depend on it and are reported apart.
+2. The flagged configurations (a margin below 1.15). The design (--design STORE:WHAT,...):
+   per item a point ballast on a body node (WHAT = nose, cg, tail; kg) or a change of one
+   pylon section stiffness (WHAT = connector.EI_y- softens the store's pitch connector,
+   connector.GJ+ stiffens its yaw; per cent), carried wherever the catalog carries that
+   store (a tank's in each of its fuel states). Flagged configurations that carry none of
+   the design's stores do not depend on it and are reported apart.
 3. The active-set loop (jaxelastic.sweep.optimise.active_set_clearance): the ballasts are
    optimised (augmented Lagrangian on the KS-aggregated margin, implicit-rule gradient) on
    the active set, the lowest --initial flagged configurations with each design store
@@ -35,12 +38,16 @@ import numpy as np
 import jaxelastic  # noqa: F401  (float64)
 from jaxelastic.sweep.clearance import Options, fighter_database
 from jaxelastic.sweep.engine import sweep_model
-from jaxelastic.sweep.optimise import (REQUIRED_MARGIN, active_set_clearance, design_model,
-                                       store_ballast)
+from jaxelastic.sweep.optimise import (REQUIRED_MARGIN, StoreBallast, active_set_clearance,
+                                       design_model, store_ballast, store_stiffness)
 from jaxelastic.sweep.results import ResultStore
 from jaxelastic.sweep.run import run_sweep, sweep_fingerprint
 
-FULL_DESIGN = "heavy_missile:tail,tank:tail,bomb:nose"
+# the best design of the direct scan, verified by run_sweep: 84 of 1,792 configurations still
+# below 1.15 (docs/clearance-optimisation.md)
+FULL_DESIGN = ("heavy_missile:connector.EI_y-,heavy_missile:connector.GJ+,tank:connector.EI_y-,"
+               "bomb:nose")
+FULL_START = "99,300,99,250"
 SMALL_DESIGN = "heavy_missile:tail"
 
 
@@ -57,12 +64,23 @@ def sweep(model, configs, path, baseline=None):
 
 
 def parse_design(text: str) -> list[tuple[str, str]]:
-    """``"store:position,..."`` -> ``[(store, position), ...]`` (position default tail)."""
+    """``"store:what,..."`` -> ``[(store, what), ...]``: ``what`` a ballast position (``nose``,
+    ``cg``, ``tail``; default tail) or a pylon stiffness change ``section.key-`` (softened)
+    / ``section.key+`` (stiffened), e.g. ``heavy_missile:connector.EI_y-``."""
     out = []
     for item in text.split(","):
-        store, _, position = item.strip().partition(":")
-        out.append((store, position or "tail"))
+        store, _, what = item.strip().partition(":")
+        out.append((store, what or "tail"))
     return out
+
+
+def design_variable(catalog, store: str, what: str, hard_point):
+    """The variable of one ``parse_design`` item (a ballast or a stiffness change)."""
+    if what[-1:] in "+-" and "." in what:
+        section, _, key = what[:-1].partition(".")
+        return store_stiffness(catalog, store, hard_point, section, key,
+                               -1.0 if what.endswith("-") else 1.0)
+    return store_ballast(catalog, store, hard_point, what)
 
 
 def initial_set(low: np.ndarray, flagged: np.ndarray, carries: np.ndarray, n: int) -> list:
@@ -85,7 +103,7 @@ def write_results(s: dict) -> None:
                                     "benchmarks"))
     from results_file import write_section
 
-    design = ", ".join(f"{d['ballast_kg']:.2f} kg at the {d['position']} of the {d['store']}"
+    design = ", ".join(f"{d['store']} {d['change']} {d['value']:.2f} {d['unit']}"
                        for d in s["design"])
     body = "\n".join([
         f"Command: `{s['command']}` (`--report DIR/result.json` wrote this section).",
@@ -133,7 +151,8 @@ def main() -> None:
     ap.add_argument("--design", default=None,
                     help=f"STORE:POSITION,... (default {FULL_DESIGN}; --small {SMALL_DESIGN})")
     ap.add_argument("--mass0", default=None,
-                    help="starting ballasts [kg], one or one per design store")
+                    help="starting values (ballast kg, stiffness change %%), one or one per "
+                         f"design item (default {FULL_START} for the default design, else 100)")
     ap.add_argument("--initial", type=int, default=12, help="first active set size")
     ap.add_argument("--add", type=int, default=12, help="violators added per round")
     ap.add_argument("--capacity", type=int, default=48, help="largest active set")
@@ -142,7 +161,8 @@ def main() -> None:
                     help="margin the optimisation reaches on the active set (default 1.15 "
                          "x 1.002)")
     ap.add_argument("--max-step", type=float, default=0.5,
-                    help="largest change of a ballast per iteration [100 kg]")
+                    help="trust radius: largest change of a variable per iteration "
+                         "[100 kg or 100 %%]")
     ap.add_argument("--outer", type=int, default=3)
     ap.add_argument("--inner", type=int, default=4)
     ap.add_argument("--write", action="store_true", help="record in benchmarks/RESULTS.md")
@@ -170,8 +190,9 @@ def main() -> None:
                         rfa_iterations=100 if a.small else 1000)
     catalog = db.store_catalog
     hard_point = db.fighter.hard_points["S1"]  # as the store database (stores.store_database)
-    design = [store_ballast(db.catalog, s, hard_point, p) for s, p in parse_design(design_text)]
-    mass0 = (np.array([float(x) for x in a.mass0.split(",")]) if a.mass0 is not None
+    design = [design_variable(db.catalog, s, p, hard_point) for s, p in parse_design(design_text)]
+    start = a.mass0 or (None if a.small or a.design else FULL_START)
+    mass0 = (np.array([float(x) for x in start.split(",")]) if start is not None
              else np.full(len(design), 100.0))
     configs = db.configs
     if a.small:  # the first configurations with the heavy missile at S4, and two without it
@@ -230,10 +251,13 @@ def main() -> None:
     mass = np.atleast_1d(res.mass)
     summary = dict(
         command=command, configurations=len(configs), conditions=len(conds),
-        design=[dict(store=s, position=p, entries=sorted(d.entries), ballast_kg=float(m),
-                     store_mass_kg=float(d.store.mass))
+        design=[dict(store=s, position=p, entries=sorted(d.entries), change=d.label,
+                     value=float(m), unit=d.unit, store_mass_kg=float(d.store.mass),
+                     **({"ballast_kg": float(m)} if isinstance(d, StoreBallast) else {}))
                 for (s, p), d, m in zip(parse_design(design_text), design, mass)],
-        ballast_total_kg=float(mass.sum()), cleared=bool(res.cleared),
+        ballast_total_kg=float(sum(m for d, m in zip(design, mass)
+                                   if isinstance(d, StoreBallast))),
+        cleared=bool(res.cleared),
         min_margin_before=dict(all=float(low0.min()),
                                not_carrying=float(low0[~any_store].min()) if (~any_store).any()
                                else None),

@@ -73,6 +73,8 @@ paths agree within 8.5e-4 (1.8e-4 from 9 modes on); the 16th mode (10.6 Hz, MAC 
 in frequency) brings the 6.4e-3.
 
 Run:  python benchmarks/clearance_accuracy.py [--write] [--json]     (5 configurations)
+      python benchmarks/clearance_accuracy.py --only LABEL --json > LABEL.json   (one each, then
+      python benchmarks/clearance_accuracy.py --merge *.json --write   one section of them all)
       python benchmarks/clearance_accuracy.py --small [--json]      (CI: 1 configuration,
                                           10 modes, reference 16, coarser grids)
 """
@@ -722,6 +724,36 @@ def markdown(result: dict, command: str) -> str:
     return "\n".join(lines)
 
 
+# The settings every merged run must share (:func:`merge_results`).
+MERGE_KEYS = ("mach", "rho", "v_d", "top", "v_start", "n_aircraft", "n_store_modes", "n_modes",
+              "n_speeds", "n_ref", "counts", "n_coarse", "g_tol", "steep_tol", "steep_sigma",
+              "detection_g")
+
+
+def merge_results(results: list[dict]) -> dict:
+    """One result of :func:`run` from several (``--json`` output of runs of one configuration
+    each, as run one after another to bound memory and load): their cases in the order of
+    :data:`CONFIGURATIONS`, ``elapsed_s`` the sum.
+
+    Raises:
+        InputError: runs with different settings (naming the key), or a configuration twice.
+    """
+    if not results:
+        raise InputError("merge: no results given")
+    first = results[0]
+    for r in results[1:]:
+        for key in MERGE_KEYS:
+            if r.get(key) != first.get(key):
+                raise InputError(f"merge: {key} differs between runs ({first.get(key)!r}, {r.get(key)!r})")
+    cases = [c for r in results for c in r["cases"]]
+    labels = [c["label"] for c in cases]
+    if len(set(labels)) != len(labels):
+        raise InputError(f"merge: a configuration appears twice in {labels}")
+    order = list(CONFIGURATIONS)
+    cases.sort(key=lambda c: order.index(c["label"]))
+    return dict(first, cases=cases, elapsed_s=sum(r["elapsed_s"] for r in results))
+
+
 def section_title(base: str, n_modes: int, n_aircraft: int, n_store_modes: int) -> str:
     """RESULTS.md title: ``base`` for the default bases (16 modes, ``N_AIRCRAFT`` aircraft
     modes, ``N_STORE_MODES`` per store), else ``base`` with the bases named, so that a run with
@@ -747,9 +779,25 @@ def main(argv: list[str] | None = None) -> int:
                     help="modes of the direct reference model for mode-count convergence")
     ap.add_argument("--scan", choices=tuple(CONFIGURATIONS),
                     help="the short-period root at 1.2 V_D against the mode count (4 .. --n-ref)")
+    ap.add_argument("--merge", nargs="+", metavar="RUN.json",
+                    help="merge the --json outputs of runs of one configuration each (and --write them)")
+    ap.add_argument("--command", help="with --merge: the command line that produced the runs, "
+                    "shown in the RESULTS.md section")
     a = ap.parse_args(argv)
     command = shlex.join(["python", "benchmarks/clearance_accuracy.py"]
                          + (argv if argv is not None else sys.argv[1:]))
+    if a.merge:
+        runs = []
+        for path in a.merge:
+            with open(path) as fh:
+                runs.append(json.load(fh))
+        result = merge_results(runs)
+        shown = a.command or command
+        print(json.dumps(result) if a.json else markdown(result, shown))
+        if a.write:
+            results_file.write_section(section_title(TITLE, result["n_modes"], result["n_aircraft"],
+                                                     result["n_store_modes"]), markdown(result, shown))
+        return 0
     if a.scan:
         scan = mode_scan(a.scan, n_max=a.n_ref, n_aircraft=a.n_aircraft,
                          n_store_modes=a.n_store_modes)

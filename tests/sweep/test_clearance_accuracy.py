@@ -131,3 +131,18 @@ def test_store_mode_count_option(bench):
         bench.Setup.build(n_store_modes=0)
     with pytest.raises(InputError, match="n_store_modes"):
         bench.main(["--only", "clean", "--n-store-modes", "0"])
+
+
+def test_merge_joins_runs_of_one_configuration_each(bench):
+    def run(label, elapsed, **over):
+        r = {key: 1 for key in bench.MERGE_KEYS}
+        r.update(over, cases=[dict(label=label)], elapsed_s=elapsed)
+        return r
+
+    merged = bench.merge_results([run("missiles only", 2.0), run("clean", 3.0)])
+    assert [c["label"] for c in merged["cases"]] == ["clean", "missiles only"]  # CONFIGURATIONS order
+    assert merged["elapsed_s"] == 5.0 and merged["n_modes"] == 1
+    with pytest.raises(InputError, match="n_store_modes"):
+        bench.merge_results([run("clean", 1.0), run("heavy mixed", 1.0, n_store_modes=6)])
+    with pytest.raises(InputError, match="twice"):
+        bench.merge_results([run("clean", 1.0), run("clean", 1.0)])

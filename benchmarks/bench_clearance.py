@@ -11,8 +11,8 @@ job's sweep. One configuration is evaluated at both conditions everywhere below.
    engine's own steps on the first ``--loop-configs`` of them and (a) the direct path (full
    FE model, eigsh, DLM GAF by splines with the AICs formed once, own fit, same flutter
    evaluation) on the first ``--direct-configs`` (``clearance_baselines.py``). (b) is checked
-   against the engine: same ``found``/``converged`` flags, confirmed flutter speeds and
-   frequencies to 1e-8 relative (both refine to 1e-12 on the same tabulated equation; what is
+   against the engine: same ``found``/``converged``/``unstable_start`` flags, confirmed
+   flutter speeds and frequencies to 1e-8 relative (both refine to 1e-12 on the same tabulated equation; what is
    left is the rounding of two eigensolvers and two splines), the bisected onsets of
    unconfirmed cases to 1e-6 (2^-30 of a grid interval, plus rounding of ``g_max`` near 0).
    (a) is reported beside the engine (its modes are the full FE model's, its GAF fit its
@@ -123,7 +123,9 @@ def compare(engine: dict, rows: list[list[dict]]) -> dict:
     get = lambda q: np.array([[r[c][q] for c in range(len(r))] for r in rows], float)  # noqa: E731
     found, conv = get("found") > 0, get("converged") > 0
     e_found, e_conv = engine["found"][:m] > 0, engine["converged"][:m] > 0
-    same_flags = bool(np.all(found == e_found) & np.all(conv == e_conv))
+    start, e_start = get("unstable_start") > 0, engine["unstable_start"][:m] > 0
+    same_flags = bool(np.all(found == e_found) & np.all(conv == e_conv)
+                      & np.all(start == e_start))
     both = found & e_found
     rel = lambda q, mask: (float(np.max(np.abs(get(q)[mask] - engine[q][:m][mask])  # noqa: E731
                                         / np.abs(engine[q][:m][mask]))) if mask.any() else 0.0)
@@ -236,8 +238,9 @@ def render(res: dict) -> str:
         + (f" Its FE assembly equals `physical_matrices` to {r['assembly_error']:.1e} of the "
            "largest entry on the timed configurations." if "assembly_error" in r else ""),
         "",
-        f"(b) against the engine on {cl['configs']} configurations: same found/confirmed flags "
-        f"({'yes' if cl['same_flags'] else 'NO'}), {cl['onsets']} onsets of which "
+        f"(b) against the engine on {cl['configs']} configurations: same found/confirmed/"
+        f"unstable-at-start flags ({'yes' if cl['same_flags'] else 'NO'}), {cl['onsets']} "
+        "onsets of which "
         f"{cl['confirmed']} confirmed: flutter speed to {cl['speed_confirmed']:.1e} and "
         f"frequency to {cl['frequency_confirmed']:.1e} relative (asserted <= {SPEED_RTOL:g}), "
         f"unconfirmed onsets to {cl['speed_unconfirmed']:.1e} (<= {ONSET_RTOL:g}), margins to "

@@ -7,9 +7,10 @@ Two per-configuration loops, neither using JAX in its flutter work:
     coupling table (padded coordinates dropped instead of padded), ``scipy.linalg.eigh`` for
     the ``n`` lowest coupled modes (``X^T M X = I``), the aircraft fit projected on them
     (``A_i -> X_A^T A_i X_A``, ``D -> X_A^T D``, ``E -> E X_A``), the state matrix of seed 000
-    Eq. 18 and its eigenvalues at every path point, the first rise of
-    ``g_max = max 2 Re s / Im s`` (roots above ``f_min``) through ``DETECTION_TOL`` bisected
-    ``BISECTIONS`` times, then the real bordered Newton iteration of ``baselines.newton``
+    Eq. 18 and its eigenvalues at every path point, the roots followed along the path by the
+    engine's matching (:func:`tracked`), the first rise of a branch's damping
+    ``2 Re s / Im s`` (roots above ``f_min``) through ``DETECTION_TOL``, bisected
+    ``BISECTIONS`` times on the branches rising in that interval, then the real bordered Newton iteration of ``baselines.newton``
     (central differences for ``dD/dy``) on the tabulated harmonic equation
     ``(-omega^2 I + (1 + i g) diag(omega_j^2) - q X_A^T Q_AA(omega b / V) X_A) x = 0`` in
     ``(t, omega)``, with SciPy's not-a-knot cubic spline of the table (an implementation
@@ -30,8 +31,8 @@ Two per-configuration loops, neither using JAX in its flutter work:
     of (b).
 
 Both return, per condition, the engine's quantities (``found``, ``converged``, ``speed``,
-``eas``, ``density``, ``frequency_hz``, ``k``, ``margin``, ``g_envelope``, ``g_curve``,
-``f_curve``).
+``eas``, ``density``, ``frequency_hz``, ``k``, ``margin``, ``g_envelope``,
+``unstable_start``, ``g_curve``, ``f_curve``).
 """
 
 from __future__ import annotations
@@ -121,6 +122,25 @@ def oscillatory_damping(w: np.ndarray, f_min: float) -> np.ndarray:
     return np.where(osc, 2 * w.real / np.where(osc, w.imag, 1.0), -G_REAL)
 
 
+def tracked(s_grid: np.ndarray) -> np.ndarray:
+    """The roots ``s_grid`` ``(n_points, m)`` reordered so each column follows one branch
+    (the engine's rule, :func:`jaxelastic.sweep.engine.track_roots`, written as a loop): at
+    each point the roots are assigned one to one to the branches' linear extrapolations from
+    the two previous points (the previous point's roots at the second point), the closest
+    remaining (prediction, root) pair first."""
+    out = [s_grid[0]]
+    for p in range(1, s_grid.shape[0]):
+        pred = out[-1] if p == 1 else 2 * out[-1] - out[-2]
+        D = np.abs(pred[:, None] - s_grid[p][None, :])
+        cur = np.empty_like(pred)
+        for _ in range(pred.size):
+            r, c = np.unravel_index(np.argmin(D), D.shape)
+            cur[r] = s_grid[p][c]
+            D[r, :], D[:, c] = np.inf, np.inf
+        out.append(cur)
+    return np.stack(out)
+
+
 def state_matrix(omega2: np.ndarray, fit: tuple, g_struct: float, b: float, V: float,
                  rho: float) -> np.ndarray:
     """Seed 000 Eq. 18 for mass-normalised modes (``M = I``, ``K = diag(omega2)``), states
@@ -148,9 +168,6 @@ def evaluate_condition(s: Settings, c: int, omega2: np.ndarray, Qr: np.ndarray,
         V, rho = path(s, mach, rho_f, t)
         return state_matrix(omega2, fit, s.g_struct, s.b_ref, V, rho)
 
-    def g_max(t):
-        return np.max(oscillatory_damping(np.linalg.eigvals(A_at(t)), s.f_min))
-
     s_grid = np.stack([np.linalg.eigvals(A_at(t)) for t in t_grid])
     g_all = oscillatory_damping(s_grid, s.f_min)
     G = g_all.max(axis=1)
@@ -161,22 +178,31 @@ def evaluate_condition(s: Settings, c: int, omega2: np.ndarray, Qr: np.ndarray,
     eas_grid = VR[:, 0] * np.sqrt(VR[:, 1] / isa.RHO0)
     inside = eas_grid <= v_ref * (1 + 1e-12)
     g_env = float(np.max(np.where(inside, G, -G_REAL)))
+    start = bool(G[0] >= DETECTION_TOL)
     out = dict(found=False, converged=True, speed=0.0, eas=0.0, density=0.0,
-               frequency_hz=0.0, k=0.0, margin=float(eas_grid[-1] / v_ref), g_envelope=g_env,
-               g_curve=g_curve, f_curve=f_curve)
-    cross = np.flatnonzero((G[:-1] < DETECTION_TOL) & (G[1:] >= DETECTION_TOL))
+               frequency_hz=0.0, k=0.0,
+               margin=float((eas_grid[0] if start else eas_grid[-1]) / v_ref),
+               g_envelope=g_env, unstable_start=start, g_curve=g_curve, f_curve=f_curve)
+    s_tr = tracked(s_grid)
+    g_tr = oscillatory_damping(s_tr, s.f_min)
+    rise = (g_tr[:-1] < DETECTION_TOL) & (g_tr[1:] >= DETECTION_TOL)
+    cross = np.flatnonzero(rise.any(axis=1))
     if cross.size == 0:
         return out
     i = cross[0]
-    lo, hi = t_grid[i], t_grid[i + 1]
-    for _ in range(BISECTIONS):
+    rising = rise[i]
+    lo, hi, s_lo, s_hi = t_grid[i], t_grid[i + 1], s_tr[i], s_tr[i + 1]
+    for _ in range(BISECTIONS):  # the first zero of any branch rising in the interval
         mid = 0.5 * (lo + hi)
-        if g_max(mid) >= 0.0:
-            hi = mid
+        w = np.linalg.eigvals(A_at(mid))
+        s_mid = w[np.argmin(np.abs(w[None, :] - 0.5 * (s_lo + s_hi)[:, None]), axis=1)]
+        if np.any(rising & (oscillatory_damping(s_mid, s.f_min) >= 0.0)):
+            hi, s_hi = mid, s_mid
         else:
-            lo = mid
+            lo, s_lo = mid, s_mid
+    b = np.argmax(np.where(rising, oscillatory_damping(s_hi, s.f_min), -np.inf))
     w, vec = np.linalg.eig(A_at(hi))
-    j = np.argmax(oscillatory_damping(w, s.f_min))
+    j = np.argmin(np.abs(w - s_hi[b]))
     x0, omega0 = vec[:n, j], w[j].imag
     spline = scipy.interpolate.CubicSpline(s.k, Qr, axis=0, bc_type="not-a-knot")
     K_g = np.diag(omega2 * (1 + 1j * s.g_struct))

@@ -10,8 +10,9 @@ Mach; "g", "pk": the tabulated GAF, point by point on the matched path), in this
 * the sweep of the N configurations, interleaved chunk by chunk (chunk 1 by methods A, B, C,
   chunk 2 by A, B, C, ...; ``--repeats`` passes), the fastest pass per method reported
   (the machine is shared);
-* agreement: per (configuration, Mach), whether an onset was found, whether the refinement
-  confirmed it, and the relative difference of the flutter speed of onsets both methods
+* agreement: per (configuration, Mach), whether an onset was found (the engine's per-branch
+  rule), whether the refinement confirmed it, whether the path is unstable at its first
+  point (``unstable_start``), and the relative difference of the flutter speed of onsets both methods
   confirmed; the configurations step 4 flags (:func:`jaxelastic.sweep.clearance.flag`);
 * step 6 for the C lowest-margin confirmed cases (no store increments: the confirmation
   with the case's own coupled GAF, the same evaluation as with increments): time per case
@@ -175,15 +176,15 @@ def main() -> None:
         "Step 3, the sweep:",
         "",
         "| method | compile + first chunk [s] | sweep [s] | per configuration [ms] | "
-        "onsets found | confirmed | flagged (step 4) |",
-        "|---|---|---|---|---|---|---|",
+        "onsets found | confirmed | unstable at start | flagged (step 4) |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for m in variants:
         res, t = results[m], min(times[m])
         found = res["found"] > 0
         lines.append(f"| {m} | {compile_s[m]:.1f} | {t:.2f} | {1e3 * t / n:.1f} | "
                      f"{int(found.sum())} | {int((found & (res['converged'] > 0)).sum())} | "
-                     f"{int(flags[m].sum())} |")
+                     f"{int((res['unstable_start'] > 0).sum())} | {int(flags[m].sum())} |")
     lines += ["", "| methods | onsets both confirmed | max rel. diff. V_f | max rel. diff. f | "
               "found differs | pairs beyond 1e-6 (configuration, condition) |",
               "|---|---|---|---|---|---|"]

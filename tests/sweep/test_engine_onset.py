@@ -199,7 +199,34 @@ def test_default_job_case_with_a_neutral_store_mode():
     found, margin 1.300 (measured on commit c5a1ba2). Now the onset of the rising branch,
     confirmed, and the same point as the g-method's on the tabulated GAF (no fit; its onset is
     stored in the file, computed by engine.evaluate_condition(method="g"))."""
-    d = np.load(FIGHTER_CASE)
+    d, r = _fighter_case(FIGHTER_CASE)
+    G = r["g_curve"].max(axis=1)
+    assert 1e-5 < G[0] < 3e-5 and np.all(G[:19] < 2e-4) and G[19] > 0.02  # the case
+    assert bool(r["unstable_start"]) and bool(r["found"]) and bool(r["converged"])
+    assert d["t"][18] < float(r["density"]) < d["t"][19]
+    for q in ("margin", "frequency_hz", "density", "speed"):
+        assert float(r[q]) == pytest.approx(float(d[f"g_method_{q}"]), rel=1e-8), q
+
+
+def test_two_branches_rising_in_one_interval_the_first_zero():
+    """``S1=tank_half,S2=tank_full,S3=heavy_missile,S4=-`` at Mach 0.9 of the default job
+    (tests/references/fighter_two_rising_case.npz, written as the file above, with the onset
+    c5a1ba2's engine gave in the whole sweep, ``old_*``): a 5.15 and a 5.25 Hz
+    branch rise through the tolerance in the same grid interval, with linearly interpolated
+    crossings at 0.707 and 0.705 of it; the 5.15 Hz one, curving, crosses first (margin
+    1.1341, confirmed by c5a1ba2's bisection on the largest damping), the 5.25 Hz one at
+    1.1528 (what 2ac2da6, choosing the branch by the interpolated crossing, confirmed). The
+    bisection on all the rising branches finds the first."""
+    d, r = _fighter_case(os.path.join(os.path.dirname(FIGHTER_CASE),
+                                      "fighter_two_rising_case.npz"))
+    assert bool(r["found"]) and bool(r["converged"]) and not bool(r["unstable_start"])
+    assert float(r["margin"]) == pytest.approx(float(d["old_margin"]), rel=1e-8)
+    assert float(r["frequency_hz"]) == pytest.approx(float(d["old_frequency_hz"]), rel=1e-8)
+    assert float(r["margin"]) < 1.15  # flagged (the 5.25 Hz branch's 1.1528 is not)
+
+
+def _fighter_case(path):
+    d = np.load(path)
     fit = RationalFit(A0=jnp.asarray(d["A0"]), A1=jnp.asarray(d["A1"]),
                       A2=jnp.asarray(d["A2"]), D=jnp.asarray(d["D"]), E=jnp.asarray(d["E"]),
                       R=jnp.asarray(d["R"]), b_ref=jnp.asarray(float(d["b_ref"])),
@@ -212,10 +239,4 @@ def test_default_job_case_with_a_neutral_store_mode():
         model, o, Q, fit, t, jnp.asarray(float(d["mach"])), jnp.asarray(0.0),
         jnp.asarray(float(d["v_ref"]))))(jnp.asarray(d["omega2"]), jnp.asarray(d["Q"]), fit,
                                           jnp.asarray(d["t"]))
-    r = {q: np.asarray(v) for q, v in r.items()}
-    G = r["g_curve"].max(axis=1)
-    assert 1e-5 < G[0] < 3e-5 and np.all(G[:19] < 2e-4) and G[19] > 0.02  # the case
-    assert bool(r["unstable_start"]) and bool(r["found"]) and bool(r["converged"])
-    assert d["t"][18] < float(r["density"]) < d["t"][19]
-    for q in ("margin", "frequency_hz", "density", "speed"):
-        assert float(r[q]) == pytest.approx(float(d[f"g_method_{q}"]), rel=1e-8), q
+    return d, {q: np.asarray(v) for q, v in r.items()}

@@ -11,9 +11,9 @@ simple root). Because ``D`` depends on ``y`` through ``|Im s|`` it is not comple
 the unknowns are ``x`` complex and ``y`` real (``2n + 2`` real unknowns); the Jacobian columns
 for ``y`` are forward-mode derivatives of ``D(y) x``. Each iteration factors one complex
 ``(n + 1) x (n + 1)`` bordered matrix (Keller's bordering, nonsingular at a simple root where
-``D`` itself is singular) and solves it for two right-hand sides (:func:`newton_step`): about a
-quarter of the flops of the equivalent real ``(2n + 2)`` LU. Quadratic convergence at a simple
-root.
+``D`` itself is singular) and solves it for two right-hand sides (:func:`newton_step`):
+about half the flops of the equivalent real ``(2n + 2)`` LU (a complex multiply-add is four
+real ones). Quadratic convergence at a simple root.
 """
 
 from __future__ import annotations

@@ -347,6 +347,7 @@ def first_rise(g: Array, tol: float) -> tuple[Array, Array, Array]:
     i = jnp.argmax(any_rise)
     return i, rise[i], jnp.any(any_rise)
 
+
 def project_on_modes(XA: Array, Q: Array, fit: RationalFit | None) -> tuple[Array, RationalFit | None]:
     """The aircraft GAF ``Q (n_k, n_A, n_A)`` and its fit projected on coupled modes whose
     aircraft rows are ``XA (n_A, n)``: ``X_A^T Q X_A``, ``A_i -> X_A^T A_i X_A``,

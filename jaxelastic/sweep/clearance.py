@@ -81,8 +81,21 @@ class Database:
 
 
 def fighter_database(machs: Sequence[float] = DEFAULT_MACHS, antisymmetric: bool = False,
-                     catalog_path: str | None = None, n_aircraft: int = 48) -> Database:
-    """Steps 1-2 for the built-in fighter with its doublet-lattice GAFs (cached on disk)."""
+                     catalog_path: str | None = None, n_aircraft: int = 48,
+                     n_store_modes: int = 6) -> Database:
+    """Steps 1-2 for the built-in fighter with its doublet-lattice GAFs (cached on disk).
+
+    Args:
+        machs: Mach numbers of the GAF tables. antisymmetric: boundary condition.
+        catalog_path: store catalog TOML (default: the fighter's).
+        n_aircraft: fictitious-mass aircraft modes (step 1; rigid-body modes included).
+        n_store_modes: clamped modes per store (step 2).
+
+    Raises:
+        InputError: ``n_aircraft`` or ``n_store_modes`` not a positive integer.
+    """
+    _positive("n_aircraft", n_aircraft)
+    _positive("n_store_modes", n_store_modes)
     from jaxelastic.models.fighter import fighter
     from jaxelastic.models.fighter_aero import fighter_aero, reference_semichord
     from jaxelastic.models.fighter_system import aircraft_database, default_k_grid
@@ -94,15 +107,30 @@ def fighter_database(machs: Sequence[float] = DEFAULT_MACHS, antisymmetric: bool
         ac, table = aircraft_database(m, antisymmetric, n_aircraft)
         Q[float(m)] = np.asarray(table.Q_hh)
     configs = enumerate_configurations(catalog, [s.name for s in f.stations])
-    sms = store_database(catalog, f.hard_points["S1"])
+    sms = store_database(catalog, f.hard_points["S1"], int(n_store_modes))
     return Database(f, ac, default_k_grid(), Q, float(reference_semichord()),
                     "doublet lattice (models.fighter_aero mesh)", catalog, sms, configs,
                     fighter_aero(f))
 
 
+BASIS_FIELDS = {"n_modes": "n_modes", "n_aircraft": "n_aircraft",
+                "n_store_modes": "n_store_modes"}
+
+
+def _positive(name: str, value: Any) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InputError(f"{name}: expected a positive integer, got {value!r}")
+
+
 @dataclass
 class Options:
-    """Settings of a clearance run (defaults: the built-in job)."""
+    """Settings of a clearance run (defaults: the built-in job).
+
+    ``n_modes`` coupled modes of the flutter solution are taken from the coupled basis of
+    ``n_aircraft`` fictitious-mass aircraft modes and ``n_store_modes`` clamped modes per
+    mounted store (:func:`fighter_database`); ``n_modes <= n_aircraft`` (the clean aircraft's
+    coupled basis is its aircraft modes).
+    """
 
     machs: tuple = DEFAULT_MACHS
     kind: str = "matched"
@@ -113,6 +141,8 @@ class Options:
     top: float = 1.3
     n_points: int = 24
     n_modes: int = 16
+    n_aircraft: int = 48
+    n_store_modes: int = 6
     n_states: int = 8
     f_min: float = 1.0
     g_struct: float = 0.0
@@ -124,7 +154,9 @@ class Options:
     threads: int = 1
     extra: dict = field(default_factory=dict)
 
-    def check(self) -> None:
+    def check(self, labels: dict[str, str] | None = None) -> None:
+        """Raise :class:`InputError` naming the bad field (``labels``: field -> the name to
+        give instead, e.g. the command-line option)."""
         check_method(self.sweep_method, "sweep_method")
         check_method(self.repeat_method, "repeat_method")
         if self.store_aero not in STORE_AERO:
@@ -135,6 +167,12 @@ class Options:
                              f"{self.margin!r}")
         if int(self.n_critical) != self.n_critical or self.n_critical < 1:
             raise InputError(f"n_critical: expected a positive integer, got {self.n_critical!r}")
+        name = {**BASIS_FIELDS, **(labels or {})}
+        for f in BASIS_FIELDS:
+            _positive(name[f], getattr(self, f))
+        if self.n_modes > self.n_aircraft:
+            raise InputError(f"{name['n_modes']}: expected at most {name['n_aircraft']} "
+                             f"({self.n_aircraft}) coupled modes, got {self.n_modes}")
 
     def conditions(self) -> list[Condition]:
         return conditions(self.machs, self.kind, self.altitudes, self.envelope, self.top,

@@ -16,9 +16,13 @@ finds the onsets, ``state-space``, ``g`` or ``pk`` (:data:`jaxelastic.sweep.engi
 docs/clearance.md); the sweep's method is part of the store's identity, so ``--resume`` refuses
 a store written with another.
 
+``--modes`` coupled modes (default 16) are taken from ``--aircraft-modes`` fictitious-mass
+aircraft modes (48) and ``--store-modes`` clamped modes per store (6): the default is a
+screening basis, not converged in mode count (docs/clearance.md, "Mode count").
+
 ``--json`` prints ``{"configurations": N, "mach": [...], "elapsed_s": ..., "sweep_method",
-"repeat_method", "critical": [{"name", "mach", "speed", "frequency_hz", "margin", "status"},
-...]}``; ``status`` is one of :data:`jaxelastic.sweep.clearance.STATUSES` ("unstable at start":
+"repeat_method", "n_modes", "aircraft_modes", "store_modes", "critical": [{"name", "mach",
+"speed", "frequency_hz", "margin", "status"}, ...]}``; ``status`` is one of :data:`jaxelastic.sweep.clearance.STATUSES` ("unstable at start":
 a root already unstable at the path's first point).
 A progress bar is drawn on stderr when stdout is a terminal and ``--json`` is off. Exit codes:
 0 done, 1 a critical case whose onset did not converge, 2 bad input.
@@ -63,6 +67,10 @@ def add_clearance_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--critical", type=int, default=10, help="critical cases reported")
     p.add_argument("--chunk", type=int, help="configurations per chunk (default: by memory)")
     p.add_argument("--modes", type=int, default=16, help="coupled modes in the flutter solution")
+    p.add_argument("--aircraft-modes", type=int, default=48,
+                   help="fictitious-mass aircraft modes of the coupled basis (step 1)")
+    p.add_argument("--store-modes", type=int, default=6,
+                   help="clamped modes per store of the coupled basis (step 2)")
     p.add_argument("--json", action="store_true", help="print one JSON document")
 
 
@@ -92,14 +100,17 @@ def run_clearance(args: argparse.Namespace) -> int:
                          kind="fixed" if altitudes else "matched", altitudes=altitudes,
                          margin=args.margin, store_aero=args.store_aero,
                          sweep_method=args.sweep_method, repeat_method=args.repeat_method,
-                         n_critical=args.critical, chunk_size=args.chunk, n_modes=args.modes)
-    options.check()
+                         n_critical=args.critical, chunk_size=args.chunk, n_modes=args.modes,
+                         n_aircraft=args.aircraft_modes, n_store_modes=args.store_modes)
+    options.check({"n_modes": "--modes", "n_aircraft": "--aircraft-modes",
+                   "n_store_modes": "--store-modes"})
     conds = options.conditions()
     out = args.out or time.strftime("clearance-%Y%m%d-%H%M%S")
     if args.resume and not os.path.isdir(out):
         raise InputError(f"--resume: no report folder {out!r}")
     os.makedirs(out, exist_ok=True)
-    db = cl.fighter_database(sorted(set(options.machs)), args.antisymmetric, args.catalog)
+    db = cl.fighter_database(sorted(set(options.machs)), args.antisymmetric, args.catalog,
+                             options.n_aircraft, options.n_store_modes)
     configs = db.configs
     wants = {}
     for item in args.select:
@@ -159,7 +170,9 @@ def run_clearance(args: argparse.Namespace) -> int:
     elapsed = time.perf_counter() - t0
     doc = {"configurations": len(configs), "mach": list(options.machs),
            "elapsed_s": elapsed, "sweep_method": options.sweep_method,
-           "repeat_method": options.repeat_method, "critical": critical}
+           "repeat_method": options.repeat_method, "n_modes": options.n_modes,
+           "aircraft_modes": options.n_aircraft, "store_modes": options.n_store_modes,
+           "critical": critical}
     _write_report(out, results, conds, labels, flagged, doc, options, db, critical)
     if args.json:
         print(json.dumps(doc))
@@ -174,7 +187,8 @@ def _table(doc: dict, labels: list, n_flagged: int, out: str, source: str,
     lines = [f"store flutter clearance: {doc['configurations']} configurations x "
              f"{len(labels)} conditions ({', '.join(labels)}), {doc['elapsed_s']:.1f} s; "
              f"aerodynamics: {source}; flutter method: sweep {doc['sweep_method']}, repeat "
-             f"{doc['repeat_method']}",
+             f"{doc['repeat_method']}; {doc['n_modes']} coupled modes of {doc['aircraft_modes']} "
+             f"aircraft + {doc['store_modes']} per store",
              f"{n_flagged} flutter-sensitive configurations ({n_start} with a condition "
              "unstable at the path's first point); most critical:",
              "margins V_f/V_D: sweep (step 3), confirmed with the case's own fit, with store "

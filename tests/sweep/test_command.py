@@ -13,8 +13,25 @@ from jaxelastic.cli import main
     (["--resume", "--out", "/nonexistent/folder"], "--resume"),
     (["--sweep-method", "p-k"], "--sweep-method"),
     (["--repeat-method", "k"], "--repeat-method"),
+    (["--modes", "0"], "--modes"),
+    (["--aircraft-modes", "-3"], "--aircraft-modes"),
+    (["--store-modes", "0"], "--store-modes"),
+    (["--modes", "32", "--aircraft-modes", "24"], "--modes"),
 ])
 def test_bad_arguments_exit_2_naming_the_field(argv, field, capsys):
     assert main(["clearance"] + argv) == 2
     err = capsys.readouterr().err
     assert err.startswith("jaxelastic: error: ") and field in err
+
+
+def test_basis_fields_of_the_options_are_checked_by_name():
+    from jaxelastic.sweep.clearance import Options, fighter_database
+    from jaxelastic.system import InputError
+
+    Options(n_modes=32, n_aircraft=96, n_store_modes=12).check()
+    for kw, field in ((dict(n_store_modes=0), "n_store_modes"), (dict(n_aircraft=2.5), "n_aircraft"),
+                      (dict(n_modes=49), "n_modes")):
+        with pytest.raises(InputError, match=f"^{field}: "):
+            Options(**kw).check()
+    with pytest.raises(InputError, match="^n_store_modes: "):
+        fighter_database((0.8,), n_store_modes=0)

@@ -1,0 +1,258 @@
+"""Clearance: what the mode count of the coupled basis changes and costs (issue 6).
+
+Runs ``jaxelastic clearance --json`` (the default job: built-in fighter, default catalog, Mach
+0.8 and 0.9 matched points, steps 1-7) once per basis ``n_modes:n_aircraft:n_store_modes``,
+one run at a time, each in a fresh process under ``/usr/bin/time -v`` after a separate process
+has built the basis's GAF tables (disk cache), and compares the report folders
+(``summary.csv``) against the last basis given, the reference:
+
+* cost: wall clock, user + system CPU and peak resident memory of each job;
+* the flagged sets (step 4, :func:`jaxelastic.sweep.clearance.flag`): configurations flagged
+  at the reference but not at a screening basis are the dangerous ones (a screen at that basis
+  misses them), with their margins at both bases;
+* margins: the difference ``m_screen - m_ref`` of every (configuration, condition) with a
+  confirmed onset at both bases (largest, smallest, median);
+* the screening margin that makes the screen safe on this catalog: ``T*`` = the largest
+  screening-basis margin (lowest over conditions) of a reference-flagged configuration the
+  screen does not flag, so ``margin < T`` with any ``T > T*`` at the screening basis catches
+  every reference failure; and how many configurations that threshold flags (the step-6 or
+  converged-basis re-run's work).
+
+Run:  python benchmarks/clearance_mode_count.py [--bases 16:48:6 24:72:9 32:96:12]
+          [--out DIR] [--reuse] [--write]
+      python benchmarks/clearance_mode_count.py --compare DIR1 DIR2 ... [--write]
+          (report folders of earlier runs, the last the reference)
+
+No small mode: each job is the whole default job (4 to 25 minutes on the shared 2-core machine);
+tests/sweep/test_mode_count.py tests the comparison on constructed report folders.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import re
+import subprocess
+import sys
+from typing import Sequence
+
+import numpy as np
+
+TITLE = "Clearance: mode count of the coupled basis (benchmarks/clearance_mode_count.py)"
+DEFAULT_BASES = ("16:48:6", "24:72:9", "32:96:12")
+
+
+def parse_basis(text: str) -> tuple[int, int, int]:
+    """``"16:48:6"`` -> ``(16, 48, 6)`` (coupled, aircraft, store modes); ValueError naming
+    ``--bases`` otherwise."""
+    parts = text.split(":")
+    try:
+        b = tuple(int(p) for p in parts)
+    except ValueError:
+        b = ()
+    if len(b) != 3 or min(b) < 1 or b[0] > b[1]:
+        raise ValueError(f"--bases: expected n_modes:n_aircraft:n_store_modes with "
+                         f"1 <= n_modes <= n_aircraft, got {text!r}")
+    return b  # type: ignore[return-value]
+
+
+def read_summary(folder: str) -> dict:
+    """A report folder's ``summary.csv`` as arrays over (configuration, condition).
+
+    Returns:
+        ``names`` (n,), ``conditions`` (c,), ``margin``, ``found``, ``converged``,
+        ``unstable_start``, ``frequency_hz``, ``g_envelope`` (n, c) and ``flagged`` (n,) booleans, and the
+        ``summary.json`` document as ``doc``.
+    """
+    with open(os.path.join(folder, "summary.csv"), newline="") as f:
+        rows = list(csv.DictReader(f))
+    names = list(dict.fromkeys(r["name"] for r in rows))
+    conds = list(dict.fromkeys(r["condition"] for r in rows))
+    i = {n: j for j, n in enumerate(names)}
+    c = {n: j for j, n in enumerate(conds)}
+    out = {q: np.zeros((len(names), len(conds))) for q in
+           ("margin", "found", "converged", "unstable_start", "frequency_hz", "g_envelope")}
+    flagged = np.zeros(len(names), bool)
+    for r in rows:
+        a, b = i[r["name"]], c[r["condition"]]
+        for q in out:
+            out[q][a, b] = float(r[q])
+        flagged[a] = r["flagged"] == "1"
+    with open(os.path.join(folder, "summary.json")) as f:
+        doc = json.load(f)
+    return dict(out, names=np.array(names), conditions=conds, flagged=flagged, doc=doc)
+
+
+def compare(screen: dict, ref: dict, required: float = 1.15) -> dict:
+    """Screening basis against the reference basis (same configurations and conditions).
+
+    Returns a dict: ``both``, ``screen_only``, ``missed`` (flagged at the reference, not at
+    the screen: list of (name, screen margin, reference margin), lowest over conditions),
+    ``d_margin`` statistics of ``m_screen - m_ref`` over onsets both confirmed, ``t_star``
+    (the smallest screening threshold below which every missed configuration's screen margin
+    lies: any ``T > t_star`` catches them all; ``required`` when none is missed) and
+    ``n_at_t_star`` (configurations the screen flags with ``margin <= t_star`` added);
+    ``reasons``: the missed configurations counted by why the reference flags them (the first
+    of: a confirmed onset below ``required``, unstable at start, an unconfirmed onset, damping
+    in the envelope); ``missed_onsets``, ``t_star_onsets``: the same for the first reason only
+    (real flutter below the margin at the reference), ``cleared_at_screen`` of them with no
+    onset below the path's end (margin 1.3) at the screen.
+    """
+    if list(screen["names"]) != list(ref["names"]) or screen["conditions"] != ref["conditions"]:
+        raise ValueError("compare: the two report folders hold other configurations or "
+                         "conditions")
+    fs, fr = screen["flagged"], ref["flagged"]
+    ms, mr = screen["margin"].min(axis=1), ref["margin"].min(axis=1)
+    missed = np.nonzero(fr & ~fs)[0]
+    conf = ((screen["found"] > 0) & (screen["converged"] > 0) & (ref["found"] > 0)
+            & (ref["converged"] > 0))
+    d = (screen["margin"] - ref["margin"])[conf]
+    t_star = float(ms[missed].max()) if missed.size else float(required)
+    # why the reference flags each missed configuration (the first that applies)
+    onset = ((ref["found"] > 0) & (ref["converged"] > 0) & (ref["margin"] < required)).any(1)
+    start = (ref["unstable_start"] > 0).any(1)
+    unconf = ((ref["found"] > 0) & (ref["converged"] == 0)).any(1)
+    reason = np.where(onset, "onset", np.where(start, "unstable at start",
+                                               np.where(unconf, "unconfirmed", "damping")))
+    real = missed[onset[missed]]
+    reasons = {k: int((reason[missed] == k).sum()) for k in
+               ("onset", "unstable at start", "unconfirmed", "damping")}
+    stats = dict(n=int(d.size))
+    if d.size:
+        stats.update(max=float(d.max()), min=float(d.min()), median=float(np.median(d)),
+                     mean_abs=float(np.mean(np.abs(d))))
+    found_diff = int(((screen["found"] > 0) != (ref["found"] > 0)).sum())
+    return dict(both=int((fs & fr).sum()), screen_only=int((fs & ~fr).sum()),
+                missed=[(str(screen["names"][j]), float(ms[j]), float(mr[j])) for j in missed],
+                reasons=reasons,
+                missed_onsets=[(str(screen["names"][j]), float(ms[j]), float(mr[j]))
+                               for j in real],
+                t_star_onsets=float(ms[real].max()) if real.size else float(required),
+                cleared_at_screen=int((ms[real] >= 1.3 - 1e-12).sum()) if real.size else 0,
+                d_margin=stats, found_differs=found_diff, t_star=t_star,
+                n_at_t_star=int((fs | (ms <= t_star)).sum()))
+
+
+def time_v(text: str) -> dict:
+    """Wall clock [s], user and system CPU [s] and peak RSS [MiB] from ``/usr/bin/time -v``."""
+    def grab(key):
+        m = re.search(rf"{re.escape(key)}: (.+)", text)
+        if not m:
+            raise ValueError(f"time -v output: no {key!r} line")
+        return m.group(1).strip()
+
+    wall = [float(x) for x in grab("Elapsed (wall clock) time (h:mm:ss or m:ss)").split(":")]
+    return dict(wall_s=sum(w * 60 ** (len(wall) - 1 - j) for j, w in enumerate(wall)),
+                user_s=float(grab("User time (seconds)")),
+                system_s=float(grab("System time (seconds)")),
+                peak_mib=float(grab("Maximum resident set size (kbytes)")) / 1024)
+
+
+def run_job(basis: tuple[int, int, int], folder: str, extra: Sequence[str] = ()) -> dict:
+    """Build the basis's GAF cache in one process, then time the clearance job in another."""
+    n, na, ns = basis
+    machs = extra[list(extra).index("--mach") + 1] if "--mach" in extra else "0.8,0.9"
+    subprocess.run([sys.executable, "-c",
+                    "import jaxelastic.sweep.clearance as c; c.fighter_database("
+                    f"({machs},), n_aircraft={na}, n_store_modes={ns})"], check=True)
+    cmd = ["/usr/bin/time", "-v", sys.executable, "-c",
+           "import sys; from jaxelastic.cli import main; sys.exit(main(sys.argv[1:]))",
+           "clearance", "--json",
+           "--out", folder, "--modes", str(n), "--aircraft-modes", str(na), "--store-modes",
+           str(ns), *extra]
+    p = subprocess.run(cmd, capture_output=True, text=True)
+    with open(os.path.join(folder, "time.txt"), "w") as f:
+        f.write(p.stderr)
+    if p.returncode not in (0, 1):  # 1: a critical onset unconfirmed, still a complete job
+        raise RuntimeError(f"{' '.join(cmd)} exited {p.returncode}:\n{p.stderr[-2000:]}")
+    return time_v(p.stderr)
+
+
+def markdown(folders: Sequence[str], costs: Sequence[dict | None], command: str,
+             load: str = "") -> str:
+    runs = [read_summary(f) for f in folders]
+    ref = runs[-1]
+    lines = [f"Command: `{command}`" + (f"; load average before the runs: {load}" if load else ""),
+             "", f"{len(ref['names'])} configurations x {', '.join(ref['conditions'])}; each job "
+             "`jaxelastic clearance --json --modes N --aircraft-modes NA --store-modes NS` in a "
+             "fresh process after its GAF tables were cached; the last basis is the reference.",
+             "", "| basis (coupled : aircraft : per store) | wall [s] | user + system CPU [s] | "
+             "peak RSS [MiB] | flagged | flagged, not at the reference | flagged at the "
+             "reference, missed | lowest margin |", "|---|---|---|---|---|---|---|---|"]
+    cmps = [compare(r, ref, float(ref["doc"].get("margin_required", 1.15))) for r in runs]
+    for r, c, cost in zip(runs, cmps, costs):
+        d = r["doc"]
+        t = (f"{cost['wall_s']:.0f} | {cost['user_s']:.0f} + {cost['system_s']:.0f} | "
+             f"{cost['peak_mib']:.0f}") if cost else "- | - | -"
+        lines.append(f"| {d['n_modes']} : {d['aircraft_modes']} : {d['store_modes']} | {t} | "
+                     f"{int(r['flagged'].sum())} | {c['screen_only']} | {len(c['missed'])} | "
+                     f"{r['margin'].min():.4f} |")
+    lines += ["", "| basis | confirmed onsets at both | margin - reference: min / median / "
+              "max | mean abs | found differs (paths) | missed: onset below the margin / "
+              "unstable at start / unconfirmed / damping | missed onsets cleared (1.3) at "
+              "the screen | T* all missed / onsets only | flagged with margin <= T* |",
+              "|---|---|---|---|---|---|---|---|---|"]
+    for r, c in zip(runs[:-1], cmps[:-1]):
+        s = c["d_margin"]
+        dm = (f"{s['min']:+.4f} / {s['median']:+.4f} / {s['max']:+.4f} | {s['mean_abs']:.4f}"
+              if s["n"] else "- | -")
+        lines.append(f"| {r['doc']['n_modes']} | {s['n']} | {dm} | {c['found_differs']} | "
+                     + " / ".join(str(v) for v in c["reasons"].values())
+                     + f" | {c['cleared_at_screen']} | {c['t_star']:.4f} / "
+                     f"{c['t_star_onsets']:.4f} | {c['n_at_t_star']} |")
+    for r, c in zip(runs[:-1], cmps[:-1]):
+        if c["missed_onsets"]:
+            worst = sorted(c["missed_onsets"], key=lambda x: -x[1])[:8]
+            lines += ["", f"Missed onsets at {r['doc']['n_modes']} modes "
+                      f"({len(c['missed_onsets'])}; highest screen margins first, screen / "
+                      "reference margin): "
+                      + "; ".join(f"{n} {a:.4f} / {b:.4f}" for n, a, b in worst) + "."]
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> str:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--bases", nargs="+", default=list(DEFAULT_BASES))
+    ap.add_argument("--out", default="clearance-mode-count", help="folder of the report folders")
+    ap.add_argument("--reuse", action="store_true",
+                    help="keep a basis's finished report folder (and its time.txt)")
+    ap.add_argument("--compare", nargs="+", help="compare these report folders only")
+    ap.add_argument("--write", action="store_true", help="record in benchmarks/RESULTS.md")
+    a = ap.parse_args(argv)
+    load = open("/proc/loadavg").read().split()[:3] if os.path.exists("/proc/loadavg") else []
+    if a.compare:
+        folders, costs = a.compare, []
+        for f in folders:
+            t = os.path.join(f, "time.txt")
+            costs.append(time_v(open(t).read()) if os.path.exists(t) else None)
+        command = "python benchmarks/clearance_mode_count.py --compare " + " ".join(folders)
+    else:
+        try:
+            bases = [parse_basis(b) for b in a.bases]
+        except ValueError as e:
+            ap.error(str(e))
+        folders, costs = [], []
+        for b in bases:
+            folder = os.path.join(a.out, "modes-{}-{}-{}".format(*b))
+            done = os.path.exists(os.path.join(folder, "time.txt"))
+            if a.reuse and done:
+                costs.append(time_v(open(os.path.join(folder, "time.txt")).read()))
+            else:
+                costs.append(run_job(b, folder))
+            folders.append(folder)
+            print(f"basis {b}: {costs[-1]}", flush=True)
+        command = "python benchmarks/clearance_mode_count.py --bases " + " ".join(a.bases)
+    body = markdown(folders, costs, command, " ".join(load))
+    print(body)
+    if a.write:
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        from results_file import write_section
+
+        write_section(TITLE, body)
+    return body
+
+
+if __name__ == "__main__":
+    main()

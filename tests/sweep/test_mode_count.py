@@ -1,0 +1,96 @@
+"""benchmarks/clearance_mode_count.py: comparison of clearance report folders of two bases."""
+
+import csv
+import json
+import os
+import sys
+
+import pytest
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "benchmarks"))
+
+import clearance_mode_count as mc  # noqa: E402
+
+FIELDS = ["name", "condition", "mach", "found", "converged", "speed_m_s", "eas_m_s",
+          "density_kg_m3", "frequency_hz", "margin", "g_envelope", "unstable_start", "status",
+          "flagged"]
+
+
+def write_folder(folder, n_modes, rows):
+    """rows: name -> ((found, converged, margin) at M0.8, same at M0.9, flagged)."""
+    os.makedirs(folder)
+    with open(os.path.join(folder, "summary.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, FIELDS)
+        w.writeheader()
+        for name, (a, b, flagged) in rows.items():
+            for lab, (found, conv, m) in (("M0.80", a), ("M0.90", b)):
+                w.writerow(dict(name=name, condition=lab, mach=lab[1:], found=found,
+                                converged=conv, speed_m_s=300, eas_m_s=300, density_kg_m3=1,
+                                frequency_hz=5, margin=m, g_envelope=-1, unstable_start=0,
+                                status="onset", flagged=int(flagged)))
+    with open(os.path.join(folder, "summary.json"), "w") as f:
+        json.dump(dict(n_modes=n_modes, aircraft_modes=3 * n_modes, store_modes=n_modes // 2,
+                       margin_required=1.15), f)
+    return folder
+
+
+@pytest.fixture
+def two_bases(tmp_path):
+    screen = write_folder(tmp_path / "s", 16, {
+        "a": ((1, 1, 1.10), (1, 1, 1.20), True),    # flagged at both
+        "b": ((1, 1, 1.16), (1, 1, 1.19), False),   # missed by the screen, margin 1.16
+        "c": ((0, 0, 1.30), (1, 1, 1.25), False),   # missed, found only at the reference
+        "d": ((1, 1, 1.14), (0, 0, 1.30), True),    # flagged only by the screen
+        "e": ((1, 1, 1.27), (1, 1, 1.28), False)})  # cleared at both
+    ref = write_folder(tmp_path / "r", 32, {
+        "a": ((1, 1, 1.05), (1, 1, 1.18), True),
+        "b": ((1, 1, 1.12), (1, 1, 1.21), True),
+        "c": ((1, 1, 1.20), (1, 1, 1.10), True),
+        "d": ((1, 1, 1.16), (0, 0, 1.30), False),
+        "e": ((1, 1, 1.26), (1, 1, 1.27), False)})
+    return str(screen), str(ref)
+
+
+def test_compare_finds_the_missed_configurations_and_the_safe_threshold(two_bases):
+    s, r = (mc.read_summary(f) for f in two_bases)
+    c = mc.compare(s, r)
+    assert c["both"] == 1 and c["screen_only"] == 1
+    assert [m[0] for m in c["missed"]] == ["b", "c"]
+    assert c["missed"][1][1:] == pytest.approx((1.25, 1.10))
+    assert c["t_star"] == pytest.approx(1.25)   # c's lowest screen margin
+    assert c["n_at_t_star"] == 4                 # a, b, c, d; not e (1.27)
+    # confirmed at both: a (2), b (2), c (M0.9), d (M0.8), e (2)
+    assert c["d_margin"]["n"] == 8 and c["found_differs"] == 1
+    assert c["d_margin"]["max"] == pytest.approx(0.15)     # c at M0.9
+    assert c["d_margin"]["min"] == pytest.approx(-0.02)    # d at M0.8
+    # b: a confirmed onset below 1.15 at the reference (1.12); c: the same (1.10)
+    assert c["reasons"] == {"onset": 2, "unstable at start": 0, "unconfirmed": 0, "damping": 0}
+    assert [m[0] for m in c["missed_onsets"]] == ["b", "c"] and c["cleared_at_screen"] == 0
+    assert c["t_star_onsets"] == pytest.approx(1.25)
+    same = mc.compare(r, r)
+    assert same["missed"] == [] and same["t_star"] == 1.15 and same["d_margin"]["max"] == 0
+
+
+def test_markdown_and_time_parsing(two_bases, tmp_path):
+    text = ("\tUser time (seconds): 166.5\n\tSystem time (seconds): 7.25\n"
+            "\tElapsed (wall clock) time (h:mm:ss or m:ss): 2:11.40\n"
+            "\tMaximum resident set size (kbytes): 1384120\n")
+    t = mc.time_v(text)
+    assert t == pytest.approx(dict(wall_s=131.4, user_s=166.5, system_s=7.25,
+                                   peak_mib=1384120 / 1024))
+    assert mc.time_v(text.replace("2:11.40", "1:02:03"))["wall_s"] == pytest.approx(3723)
+    with pytest.raises(ValueError, match="no .Elapsed"):
+        mc.time_v("nothing")
+    md = mc.markdown(two_bases, [t, None], "cmd")
+    assert "| 16 : 48 : 8 | 131 | 166 + 7 | 1352 | 2 | 1 | 2 | 1.1000 |" in md
+    assert "| 32 : 96 : 16 | - | - | - | 3 | 0 | 0 | 1.0500 |" in md
+    assert "c 1.2500 / 1.1000; b 1.1600 / 1.1200." in md
+    assert "| 16 | 8 | -0.0200 / +0.0150 / +0.1500 | 0.0400 | 1 | 2 / 0 / 0 / 0 | 0 | " \
+           "1.2500 / 1.2500 | 4 |" in md
+
+
+@pytest.mark.parametrize("text", ["16:48", "0:48:6", "49:48:6", "a:b:c"])
+def test_bad_basis_names_the_option(text):
+    with pytest.raises(ValueError, match="--bases"):
+        mc.parse_basis(text)
+    assert mc.parse_basis("16:48:6") == (16, 48, 6)

@@ -244,7 +244,7 @@ def main(argv: Sequence[str] | None = None) -> str:
             folders.append(folder)
             print(f"basis {b}: {costs[-1]}", flush=True)
         command = "python benchmarks/clearance_mode_count.py --bases " + " ".join(a.bases)
-    body = markdown(folders, costs, command, " ".join(load))
+    body = markdown(folders, costs, command, "" if a.compare else " ".join(load))
     print(body)
     if a.write:
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))

@@ -1,4 +1,8 @@
-"""vmap over systems equals the per-system results; jit does not recompile on a second call."""
+"""vmap over systems equals the per-system results; jit does not recompile on a second call.
+
+The batch sizes are small on purpose: vmap-equals-loop and one compilation are properties of
+the batched program, not of the batch size (a batch of 256 sections took 48 s here, mostly the
+loop of 256 single-section calls; 16 check the same)."""
 
 import jax
 import jax.numpy as jnp
@@ -24,12 +28,16 @@ def build(p):
     return models.typical_section(**p)
 
 
-def test_vmap_256_sections_equals_loop(hp_point):
-    P = params(256)
+N_SECTIONS = 16
+
+
+def test_vmap_of_sections_equals_loop(hp_point):
+    P = params(N_SECTIONS)
     batched = jax.jit(jax.vmap(lambda p: flutter.flutter_point(build, p, SPEEDS)))(P)
     found = np.asarray(batched.found)
-    assert found.sum() > 200  # most of the family flutters inside the sweep
-    for i in range(256):
+    # most of the family flutters inside the sweep, and not all of it: both outcomes are batched
+    assert N_SECTIONS // 2 < found.sum() < N_SECTIONS
+    for i in range(N_SECTIONS):
         one = hp_point(jax.tree_util.tree_map(lambda a: a[i], P), SPEEDS)
         assert bool(one.found) == bool(found[i])
         np.testing.assert_allclose(float(batched.speed[i]), float(one.speed), rtol=1e-12)

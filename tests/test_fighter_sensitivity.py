@@ -107,8 +107,10 @@ def test_fictitious_mass_absolute_criterion(fighter_case, name):
     cache = {}
 
     def ev(t):
+        # float(): a NumPy scalar would make a strongly typed argument where the fixture's
+        # are weak, and recompile ``point`` (about 30 s per test)
         if t not in cache:
-            cache[t] = np.asarray(point({**jp, name: jnp.asarray(v0 * np.exp(t))}))
+            cache[t] = np.asarray(point({**jp, name: jnp.asarray(float(v0 * np.exp(t)))}))
         return cache[t]
 
     def central(h):

@@ -1,8 +1,9 @@
 """vmap over systems equals the per-system results; jit does not recompile on a second call.
 
 The batch sizes are small on purpose: vmap-equals-loop and one compilation are properties of
-the batched program, not of the batch size (a batch of 256 sections took 48 s here, mostly the
-loop of 256 single-section calls; 16 check the same)."""
+the batched program, not of the batch size. A batch of 256 sections took 48.6 s at load 6
+(25.7 s compiling, most of the rest the loop of 256 single-section calls); at 16 the loop takes
+a few seconds and the compilations are the same."""
 
 import jax
 import jax.numpy as jnp

@@ -79,12 +79,19 @@ def test_not_found_gives_finite_zero_gradient(hp_point, hp_grad):
     assert all(float(v) == 0.0 for v in g.values())
 
 
+def speed_and_point(fp):
+    """``(speed, point)``: the point rides along as ``has_aux`` so that one reverse-mode
+    evaluation gives the point and its gradient (one compilation less than a separate
+    primal call)."""
+    return fp.speed, fp
+
+
 def test_coalescence_flagged_without_derivative():
     build = lambda q: models.typical_section(**q, aero="steady")  # noqa: E731
-    fp = flutter.flutter_point(build, hp(), SPEEDS)
+    g, fp = jax.grad(lambda q: speed_and_point(flutter.flutter_point(build, q, SPEEDS)),
+                     has_aux=True)(hp())
     assert bool(fp.found) and int(fp.kind) == COALESCENCE
     assert float(fp.speed) == pytest.approx(1.8425, rel=2e-3)
-    g = jax.grad(lambda q: flutter.flutter_point(build, q, SPEEDS).speed)(hp())
     assert all(np.isfinite(float(v)) and float(v) == 0.0 for v in g.values())
 
 
@@ -98,9 +105,9 @@ def test_every_method_same_point(hp_point, method):
 def test_k_method_gradient(hp_point, hp_grad):
     """The k-method locates the point differently but the same rule differentiates it."""
     build = lambda q: models.typical_section(**q)  # noqa: E731
-    fp = flutter.flutter_point(build, hp(), SPEEDS, method="k")
+    g, fp = jax.grad(lambda q: speed_and_point(flutter.flutter_point(build, q, SPEEDS, method="k")),
+                     has_aux=True)(hp())
     assert float(fp.speed) == pytest.approx(float(hp_point(hp(), SPEEDS).speed), rel=1e-10)
-    g = jax.grad(lambda q: flutter.flutter_point(build, q, SPEEDS, method="k").speed)(hp())
     g_ref = hp_grad(hp(), SPEEDS)
     for name in HP:
         assert float(g[name]) == pytest.approx(float(g_ref[name]), rel=1e-8)

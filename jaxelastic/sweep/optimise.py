@@ -1,6 +1,8 @@
 """Clearance optimisation: the smallest store changes that clear every configuration.
 
-Design variables, each acting on one catalog store wherever the catalog carries it:
+Design variables, each acting on one catalog store wherever the catalog carries it, or only
+at the stations it names (``stations``: a pylon, and what is mounted on it, is a station's
+part, so a station-specific pylon or ballast is a realistic design freedom):
 
 * a point ballast mass ``m_b`` [kg] on one body node (:class:`StoreBallast`): the store's FE
   mass matrix becomes ``M_s + m_b P`` (``P`` ones on the node's three translations, the
@@ -17,13 +19,16 @@ The store's clamped modes, its padded catalog entry and the coupling table of se
 differentiable in the design. A store with mass variants (the tank's fuel states) carries
 the same change in each: the variants reuse the changed first variant's clamped modes with
 their own mass matrix plus ``m_b P``, as the store database reuses them (seed 000 Eq. 11).
-A design is one variable or a sequence of them (several may act on one store). Which
-stores and which variables is decided by measurement on the built-in fighter
-(docs/clearance-optimisation.md): one ballast per store kind moves the failures into the
-multi-heavy-store loadings; softening the heavy missile's and the tank's pitch connectors
-(store pitch frequency below the wing's, 2.9 and 2.4 Hz) with a nose ballast on the bomb
-clears them. The objective is ``sum_i z_i``, ``z = value / s``: with the default ``s`` =
-100, 1 kg of ballast weighs as 1 % of stiffness change.
+A per-station variable changes the coupling table's terms of its stations only (the terms
+are formed per station-store pair). A design is one variable or a sequence of them (several
+may act on one store). Which stores and which variables is decided by measurement on the
+built-in fighter (docs/clearance-optimisation.md): one ballast per store kind moves the
+failures into the multi-heavy-store loadings; decoupler pylons (the pitch connectors of the
+heavy missile, the tank, the bomb and the light missile softened 99 %) with per-station yaw
+stiffness changes and a small nose ballast on the outboard light missile fix all 472
+baseline failures and leave 2 new ones of the 1,792 configurations (not cleared). The
+objective is ``sum_i z_i``, ``z = value / s``: with the default ``s`` = 100, 1 kg of
+ballast weighs as 1 % of stiffness change.
 
 Margin. For configuration ``i`` and condition ``j`` the normalised margin is
 
@@ -65,8 +70,9 @@ Lagrangian for an inequality (Nocedal and Wright, Numerical Optimization, 2nd ed
     lam <- max(0, lam + pen c)  after each inner minimisation, starting from the least-squares
     multiplier estimate ``lam = (grad f . grad KS) / |grad KS|^2`` at the starting point
     (Sect. 18.3). Inner iterations: one margin evaluation each (every evaluation is a sweep
-    of the batch with its tangents), the damped Gauss-Newton step of ``L`` with ``c``
-    linearised, within a trust radius ``r`` (``max_step`` at each multiplier update),
+    of the batch with its tangents, ``dKS/dz`` in forward mode, one variable after the
+    other), the damped Gauss-Newton step of ``L`` with ``c`` linearised, within a trust
+    radius ``r`` (``max_step`` at each multiplier update),
 
     (pen [c >= -lam/pen] g g^T + I / r) d = -grad L,   g = grad KS,
 
@@ -86,6 +92,12 @@ on the whole catalog by an independent sweep (:func:`jaxelastic.sweep.run.run_sw
 :func:`design_model`, examples/clearance_optimisation.py), the configurations it finds below
 the margin join the active set, and the loop repeats until the verification finds none.
 Configurations that carry none of the design's stores do not depend on it.
+
+Evaluation order. The optimiser's evaluation runs configurations, conditions and tangent
+directions one after the other (``lax.map``) and puts barriers between independent parts
+(:func:`_serial`): jaxlib 0.10.2's batched CPU LAPACK kernels deadlock XLA's intra-op pool
+when as many of them as it has threads run at once (docs/clearance-optimisation.md, "The
+hang"); the sweep itself (:func:`jaxelastic.sweep.run.run_sweep`) is not affected.
 """
 
 from __future__ import annotations
@@ -117,15 +129,25 @@ BODY_NODE = {"nose": 5, "cg": 5 + N_BODY // 2, "tail": 5 + N_BODY - 1}  # models
 
 class _StoreVariable:
     """What the design variables share: the catalog entries they act on (``entry`` and the
-    names of ``variants``)."""
+    names of ``variants``) and the stations where they act (``stations``, empty: all)."""
 
     entry: str
     variants: tuple
+    stations: tuple
 
     @property
     def entries(self) -> tuple[str, ...]:
         """Every catalog entry that carries the change."""
         return (self.entry,) + tuple(name for name, _ in self.variants)
+
+    def acts_at(self, station: str) -> bool:
+        """The change is made to the store when it hangs at ``station``."""
+        return not self.stations or station in self.stations
+
+    @property
+    def where(self) -> str:
+        """`` at S2,S3`` for a per-station variable, empty for one at every station."""
+        return f" at {','.join(self.stations)}" if self.stations else ""
 
 
 @dataclass(frozen=True)
@@ -143,6 +165,8 @@ class StoreBallast(_StoreVariable):
             states), which carry the same ballast and reuse the ballasted ``entry``'s modes
             with their own mass, as the store database does (seed 000 Eq. 11,
             :func:`jaxelastic.sweep.stores.store_database`).
+        stations: the station names where the store carries the ballast (a pylon, and what
+            is mounted on it, is a station's part); empty (default): every station.
     """
 
     entry: str
@@ -150,6 +174,7 @@ class StoreBallast(_StoreVariable):
     position: str = "tail"
     n_modes: int = 6
     variants: tuple = ()
+    stations: tuple = ()
 
     def __post_init__(self) -> None:
         if self.position not in BODY_NODE:
@@ -159,7 +184,7 @@ class StoreBallast(_StoreVariable):
     @property
     def label(self) -> str:
         """What the variable changes (distinct variables of one store differ in it)."""
-        return f"ballast at the {self.position}"
+        return f"ballast at the {self.position}{self.where}"
 
     unit = "kg"
     upper = np.inf  # no upper bound on the ballast
@@ -206,7 +231,7 @@ class StoreStiffness(_StoreVariable):
     reuse the changed modes with their own mass (seed 000 Eq. 11).
 
     Attributes:
-        entry, store, n_modes, variants: as :class:`StoreBallast`.
+        entry, store, n_modes, variants, stations: as :class:`StoreBallast`.
         section: ``"connector"`` (the pylon-to-body beam) or ``"pylon"`` (the three pylon
             beams). key: the section property (``EA``, ``GJ``, ``EI_y``, ``EI_z``).
         sign: -1 (soften) or +1 (stiffen). dK: ``(n_s, n_s)`` the property's nominal
@@ -221,6 +246,7 @@ class StoreStiffness(_StoreVariable):
     dK: np.ndarray
     n_modes: int = 6
     variants: tuple = ()
+    stations: tuple = ()
 
     unit = "%"
 
@@ -231,7 +257,8 @@ class StoreStiffness(_StoreVariable):
 
     @property
     def label(self) -> str:
-        return f"{self.section} {self.key} {'softened' if self.sign < 0 else 'stiffened'}"
+        return (f"{self.section} {self.key} {'softened' if self.sign < 0 else 'stiffened'}"
+                f"{self.where}")
 
     def increments(self, percent: Array | float) -> tuple[Array | float, Array | float]:
         """``(dK_s, dM_s)`` of a change of ``percent`` %: ``(sign percent / 100 dK, 0)``."""
@@ -239,12 +266,15 @@ class StoreStiffness(_StoreVariable):
 
 
 def store_stiffness(catalog: Catalog, store: str, hard_point: Any, section: str, key: str,
-                    sign: float = -1.0, n_modes: int = 6) -> StoreStiffness:
+                    sign: float = -1.0, n_modes: int = 6,
+                    stations: Sequence[str] = ()) -> StoreStiffness:
     """A :class:`StoreStiffness` of catalog store ``store`` (every mass variant), built as
-    :func:`jaxelastic.sweep.stores.store_database` builds the store (same ``hard_point``).
+    :func:`jaxelastic.sweep.stores.store_database` builds the store (same ``hard_point``);
+    ``stations``: where it acts (empty: every station).
 
     Raises:
-        InputError: an unknown ``store``, ``section``, ``key``, or a ``sign`` not +-1.
+        InputError: an unknown ``store``, ``section``, ``key``, a ``sign`` not +-1, or a
+        station the catalog does not have.
     """
     from jaxelastic.models.stores import PYLON
 
@@ -261,7 +291,19 @@ def store_stiffness(catalog: Catalog, store: str, hard_point: Any, section: str,
     doubled = store_fe(entry.model, hard_point, fuel=entry.fuel,
                        **{section: {key: 2.0 * PYLON[key]}})
     dK = np.asarray(doubled.K) - np.asarray(fe.K)
-    return StoreStiffness(name, fe, section, key, float(sign), dK, n_modes, tuple(fes[1:]))
+    return StoreStiffness(name, fe, section, key, float(sign), dK, n_modes, tuple(fes[1:]),
+                          _stations(catalog, stations))
+
+
+def _stations(catalog: Catalog, stations: Sequence[str]) -> tuple[str, ...]:
+    """``stations`` checked against the catalog's (in the catalog's order)."""
+    if isinstance(stations, str):
+        stations = (stations,)
+    unknown = [s for s in stations if s not in catalog.stations]
+    if unknown or len(set(stations)) != len(stations):
+        raise InputError(f"stations: expected distinct station names of {list(catalog.stations)}, "
+                         f"got {list(stations)}")
+    return tuple(s for s in catalog.stations if s in stations)
 
 
 def _store_fes(catalog: Catalog, store: str, hard_point: Any) -> list[tuple[str, StoreFE]]:
@@ -274,16 +316,19 @@ def _store_fes(catalog: Catalog, store: str, hard_point: Any) -> list[tuple[str,
 
 
 def store_ballast(catalog: Catalog, store: str, hard_point: Any, position: str = "tail",
-                  n_modes: int = 6) -> StoreBallast:
+                  n_modes: int = 6, stations: Sequence[str] = ()) -> StoreBallast:
     """A :class:`StoreBallast` on catalog store ``store`` (e.g. ``"tank"``: every fuel state
     ``tank_full``, ``tank_half``, ``tank_empty`` carries it), built as
-    :func:`jaxelastic.sweep.stores.store_database` builds the store (same ``hard_point``).
+    :func:`jaxelastic.sweep.stores.store_database` builds the store (same ``hard_point``);
+    ``stations``: where the store carries it (empty: every station).
 
     Raises:
-        InputError: ``store`` is not a store of the catalog (naming ``store``).
+        InputError: ``store`` is not a store of the catalog (naming ``store``), or a station
+        the catalog does not have (``stations``).
     """
     fes = _store_fes(catalog, store, hard_point)
-    return StoreBallast(fes[0][0], fes[0][1], position, n_modes, tuple(fes[1:]))
+    return StoreBallast(fes[0][0], fes[0][1], position, n_modes, tuple(fes[1:]),
+                        _stations(catalog, stations))
 
 
 Variable = StoreBallast | StoreStiffness
@@ -356,18 +401,50 @@ def design_model(model: SweepModel, catalog: StoreCatalog,
     variable (ballast [kg], stiffness change [%]), or ``(n,)`` values of a sequence of ``n``
     of them; the coupling table rebuilt from the changed stores' clamped modes
     (differentiable in ``mass``; the GAF tables and their fits do not depend on store masses
-    or pylon stiffness, module doc of :mod:`jaxelastic.sweep.engine`)."""
+    or pylon stiffness, module doc of :mod:`jaxelastic.sweep.engine`).
+
+    Per-station variables (``stations`` set): the coupling table's terms of a station and
+    an entry (seed 000 Eqs. (11)-(14), formed per station-store pair) are those of the store
+    with the variables acting at that station; the catalog's store mode shapes ``phi_B``,
+    which only the recovered physical shapes use (the sweep projects on the aircraft
+    modes), keep the nominal store's where a change does not act at every station."""
     ds = as_design(design)
     single = isinstance(design, (StoreBallast, StoreStiffness))
     masses = [mass] if single else list(jnp.asarray(mass))
     if len(masses) != len(ds):
         raise InputError(f"mass: expected {len(ds)} design values, got {len(masses)}")
-    cat = catalog
+    aircraft = model.table.aircraft
+    names = [st.name for st in aircraft.stations]
+    # the distinct sets of variables acting on one store, and the stations of each
+    groups: dict = {}
     for entry in dict.fromkeys(d.entry for d in ds):
-        group = [(d, m) for d, m in zip(ds, masses) if d.entry == entry]
-        for name, store in store_entries([d for d, _ in group], [m for _, m in group]):
+        for s, name in enumerate(names):
+            acting = tuple(i for i, d in enumerate(ds) if d.entry == entry and d.acts_at(name))
+            if acting:
+                groups.setdefault(acting, []).append(s)
+    everywhere = [g for g, st in groups.items() if len(st) == len(names)]
+    cat = catalog
+    for g in everywhere:  # changes at every station: one catalog, as the store database
+        entries = store_entries([ds[i] for i in g], [masses[i] for i in g])
+        for name, store in entries:
             cat = with_entry(cat, name, store)
-    return replace(model, table=coupling_table(model.table.aircraft, cat))
+        _, *masses = _serial(cat.K, *masses)  # one group after the other (_serial)
+    table = coupling_table(aircraft, cat)
+    fields = ("MAA", "MAB", "MBB", "KAA", "KAB", "KBB", "phi_AB")
+    for g, st in groups.items():
+        if g in everywhere:
+            continue
+        _, *masses = _serial(table.KAA, *masses)
+        changed = catalog
+        entries = store_entries([ds[i] for i in g], [masses[i] for i in g])
+        for name, store in entries:
+            changed = with_entry(changed, name, store)
+        part = coupling_table(aircraft, changed)
+        rows = np.array(st)[:, None]
+        cols = np.array([catalog.index(name) for name, _ in entries])[None, :]
+        table = replace(table, **{f: getattr(table, f).at[rows, cols].set(
+            getattr(part, f)[rows, cols]) for f in fields})
+    return replace(model, table=table)
 
 
 def _reduced(model: SweepModel, indices: Array, Q: Array, fit) -> tuple:
@@ -384,6 +461,23 @@ def _system(model: SweepModel, omega2: Array, Qr: Array, rho: Array) -> Aeroelas
     return AeroelasticSystem(M=jnp.eye(n), K=jnp.diag(omega2), B=jnp.zeros((n, n)), k=model.k,
                              Q=Qr, b_ref=model.b_ref, rho=rho,
                              g_struct=jnp.full(n, model.g_struct))
+
+
+def _serial(first: Any, *then: Any) -> tuple:
+    """``(first, *then)`` unchanged, ``then`` made to depend on ``first`` (an XLA optimization
+    barrier), so that the computations using ``then`` start after ``first`` is computed.
+
+    Why: jaxlib 0.10.2's CPU LAPACK kernels split a batched call (Cholesky ``potrf``,
+    triangular solve ``trsm``, ...) into tasks on XLA's intra-op thread pool and block
+    their pool thread until the tasks are done (``ParallelBatchMap``); XLA runs independent
+    operations concurrently on the same pool, so as many independent batched LAPACK calls
+    as the pool has threads (two on a 2-core machine) wait for tasks no free thread can
+    run: a deadlock (gdb stacks, docs/clearance-optimisation.md). The margin's tangent
+    (the primal's coupled modes again, the implicit rule's null vectors) is independent of
+    the primal onset search and each implicit rule of the other, so without the barriers
+    they ran side by side; sequenced, one batched LAPACK call is in flight at a time."""
+    out = jax.lax.optimization_barrier((first,) + then)
+    return tuple(out)
 
 
 @jax.custom_jvp
@@ -408,6 +502,8 @@ def _configuration_margins_jvp(primals, tangents):
     model, indices = primals
     dmodel, _ = tangents
     out = evaluate_configuration(model, indices)
+    # the tangent starts once the primal is done (_serial: the jaxlib deadlock)
+    out, model = _serial(out, model)
     found, confirmed = out["found"], out["found"] & out["converged"]
     t_f = out["density"] if model.kind == "matched" else out["speed"]
 
@@ -430,6 +526,7 @@ def _configuration_margins_jvp(primals, tangents):
             dt, _ = implicit_tangents(s, ds, t, w, found, tabulated)
         else:
             dt_tab, _ = implicit_tangents(s, ds, t, w, confirmed, tabulated)
+            dt_tab, s, ds = _serial(dt_tab, s, ds)
             dt_fit, _ = implicit_tangents(s, ds, t, w, found & ~confirmed, fitted)
             dt = jnp.where(confirmed, dt_tab, dt_fit)
 
@@ -440,17 +537,26 @@ def _configuration_margins_jvp(primals, tangents):
         _, dm = jax.jvp(eas, (t,), (dt,))
         return jnp.where(found, dm, 0.0)
 
-    dmargin = jax.vmap(one)(model.Q, model.fit, dmodel.Q, dmodel.fit, model.t, model.mach,
-                            model.rho_fixed, model.v_ref, t_f,
-                            2 * jnp.pi * out["frequency_hz"], found, confirmed)
+    # one condition after the other (lax.map, not vmap: unbatched LAPACK calls, _serial)
+    dmargin = jax.lax.map(lambda a: one(*a), (
+        model.Q, model.fit, dmodel.Q, dmodel.fit, model.t, model.mach, model.rho_fixed,
+        model.v_ref, t_f, 2 * jnp.pi * out["frequency_hz"], found, confirmed))
     zero = np.zeros(found.shape, jax.dtypes.float0)
     return (out["margin"], found, confirmed), (dmargin, zero, zero)
 
 
 def batch_margins(model: SweepModel, indices: Array) -> tuple[Array, Array, Array]:
-    """:func:`configuration_margins` vmapped over ``indices`` ``(n_cfg, n_stations)``:
-    ``(n_cfg, n_c)`` arrays."""
-    return jax.vmap(configuration_margins, in_axes=(None, 0))(model, indices)
+    """:func:`configuration_margins` of each of ``indices`` ``(n_cfg, n_stations)``:
+    ``(n_cfg, n_c)`` arrays.
+
+    One configuration after the other (``lax.map``), not ``vmap``: a batched LAPACK call of
+    jaxlib 0.10.2 blocks its thread-pool thread until its tasks on the same pool are done,
+    and two of them in flight at once (the primal's and the tangent's, two of the tangent's)
+    deadlock a 2-thread pool (:func:`_serial`); unbatched calls run inline. Measured: two
+    independent ``vmap``-ed triangular solves (batch 256, 40 x 40) in one ``jit`` froze on
+    the first of 300 calls; the same under ``lax.map`` ran all 300 (/tmp script of this
+    session, docs/clearance-optimisation.md)."""
+    return jax.lax.map(lambda i: configuration_margins(model, i), indices)
 
 
 def ks_min(x: Array, rho: float, mask: Array | None = None) -> Array:
@@ -518,34 +624,54 @@ class _Solver:
 
     def __init__(self, model: SweepModel, catalog: StoreCatalog,
                  design: Variable | Sequence[Variable], scale: float, required: float,
-                 rho: float, max_step: float) -> None:
+                 rho: float, max_step: float, hold: Sequence[int] = ()) -> None:
         single = isinstance(design, (StoreBallast, StoreStiffness))
         self.n = len(as_design(design))
         self.scale, self.single, self.max_step = scale, single, max_step
         self.required = required
         self.upper = np.asarray([d.upper for d in as_design(design)]) / scale
+        self.held = np.isin(np.arange(self.n), np.asarray(hold, int))
+        free = np.nonzero(~self.held)[0]
 
         def ks(z, rows, mask):
             mass = z[0] * scale if single else z * scale
             return aggregated_margin(model, catalog, design, rows, mass, required, rho, mask)
 
         def evaluate(z, lam, pen, rows, mask):
-            (k, aux), dk = jax.value_and_grad(ks, has_aux=True)(z, rows, mask)
+            # forward mode (a handful of variables), one direction after the other: the
+            # margins' JVP rule runs as written, the primal once, then each tangent, with no
+            # transposed pass and no LAPACK call batched over directions (_serial)
+            k, tangent, aux = jax.linearize(lambda z: ks(z, rows, mask), z, has_aux=True)
+            dk = jnp.zeros_like(z).at[free].set(
+                jax.lax.map(tangent, jnp.eye(z.shape[0], dtype=z.dtype)[free]))  # held: 0
             return jnp.sum(z) + _psi(1.0 - k, lam, pen), k, dk, aux
 
         self.evaluate = jax.jit(evaluate)
 
     @staticmethod
-    def direction(k: float, dk: np.ndarray, lam: float, pen: float,
-                  radius: float) -> np.ndarray:
+    @staticmethod
+    def direction(k: float, dk: np.ndarray, lam: float, pen: float, radius: float,
+                  z: np.ndarray | None = None, upper: np.ndarray | None = None,
+                  fixed: np.ndarray | None = None) -> np.ndarray:
         """``L = sum z + psi(c)``, ``c = 1 - KS``: ``dL/dz = 1 - psi'(c) dKS/dz``; the damped
         Gauss-Newton step with ``c`` linearised, ``(pen [on] g g^T + I / radius) d = -dL/dz``,
-        each component capped at ``radius`` (module doc)."""
+        each component capped at ``radius`` (module doc). Variables at a bound of
+        ``0 <= z <= upper`` whose descent direction leaves it are held (projected
+        Gauss-Newton: their columns of ``g`` are left out), so that the linearised
+        constraint is not met by a change the projection then removes; ``fixed`` variables
+        (held at their starting values) do not move."""
         c = 1.0 - k
         on = c >= -lam / pen
         grad = 1.0 - (lam + pen * c if on else 0.0) * dk
-        H = (pen if on else 0.0) * np.outer(dk, dk) + np.eye(dk.size) / radius
-        return np.clip(-np.linalg.solve(H, grad), -radius, radius)
+        held = np.zeros(dk.size, bool)
+        if z is not None:
+            top = np.inf if upper is None else upper
+            held = ((z >= top - 1e-12) & (grad < 0)) | ((z <= 1e-12) & (grad > 0))
+        if fixed is not None:
+            held = held | fixed
+        g = np.where(held, 0.0, dk)
+        H = (pen if on else 0.0) * np.outer(g, g) + np.eye(dk.size) / radius
+        return np.where(held, 0.0, np.clip(-np.linalg.solve(H, grad), -radius, radius))
 
     def masses(self, z: Array) -> Any:
         """The design values (ballast [kg], stiffness change [%]) of ``z``: a float for a
@@ -614,7 +740,7 @@ class _Solver:
                         best = (z.sum(), z, k, aux)
                 if moved <= tol or radius <= tol:
                     break
-                step = self.direction(k, dk, lam, pen, radius)
+                step = self.direction(k, dk, lam, pen, radius, z, self.upper, self.held)
                 z_new = np.clip(z + step, 0.0, self.upper)
                 moved = float(np.max(np.abs(z_new - z)))
                 z = z_new
@@ -645,7 +771,7 @@ def _plain(mass: Any) -> Any:
 
 def _check(model: SweepModel, catalog: StoreCatalog,
            design: Variable | Sequence[Variable], indices: Any, mass0: Any,
-           **scalars: float) -> tuple[np.ndarray, np.ndarray]:
+           hold: Sequence[int] = (), **scalars: float) -> tuple[np.ndarray, np.ndarray]:
     """Validated ``indices`` and starting ``mass0`` (``(n,)``) of an optimisation."""
     indices = np.asarray(indices)
     n_st = len(model.table.aircraft.stations)
@@ -663,6 +789,10 @@ def _check(model: SweepModel, catalog: StoreCatalog,
     for d in as_design(design):
         for e in d.entries:
             catalog.index(e)
+    distinct = len(set(hold)) == len(hold)
+    if not (all(int(i) == i and 0 <= i < n for i in hold) and distinct and len(hold) < n):
+        raise InputError(f"hold: expected distinct variable numbers in 0..{n - 1}, at least "
+                         f"one variable free, got {list(hold)}")
     return indices, m0
 
 
@@ -672,6 +802,7 @@ def clearance_optimisation(model: SweepModel, catalog: StoreCatalog,
                            required: float = REQUIRED_MARGIN, rho: float = 100.0,
                            penalty: float = 50.0, outer: int = 4, inner: int = 4,
                            tol: float = 1e-3, max_step: float = 0.5,
+                           hold: Sequence[int] = (),
                            log: Callable[[str], None] | None = None) -> OptimisationResult:
     """The smallest ballast with ``KS(mu) >= 1`` on the configurations ``indices`` (module
     doc: augmented Lagrangian, damped Gauss-Newton inner iterations): minimise ``m_b / s`` for one
@@ -689,15 +820,17 @@ def clearance_optimisation(model: SweepModel, catalog: StoreCatalog,
         max_step: largest change of each ``z`` per iteration (0.5: 50 kg at the default scale).
         tol: stop when ``|c| <= tol`` with ``lam > 0`` and the last inner step moved every
             ballast by less than ``tol * scale``.
+        hold: numbers of the design's variables held at ``mass0`` (part of the design, not
+            optimised; e.g. a decoupler softening at its bound).
         log: called with one line per iteration.
 
     Raises:
         InputError: an empty or malformed ``indices``, bad scalars, an unknown entry.
     """
-    indices, m0 = _check(model, catalog, design, indices, mass0, scale=scale,
+    indices, m0 = _check(model, catalog, design, indices, mass0, hold, scale=scale,
                          required=required, rho=rho, penalty=penalty, tol=tol,
                          max_step=max_step)
-    solver = _Solver(model, catalog, design, scale, required, rho, max_step)
+    solver = _Solver(model, catalog, design, scale, required, rho, max_step, hold)
     rows = jnp.asarray(indices)
     _, _, result = solver.minimise(jnp.asarray(m0 / scale), rows, jnp.ones(len(rows), bool),
                                    penalty, outer, inner, tol, log, [])
@@ -735,6 +868,7 @@ def active_set_clearance(model: SweepModel, catalog: StoreCatalog,
                          required: float = REQUIRED_MARGIN, rho: float = 100.0,
                          penalty: float = 50.0, outer: int = 4, inner: int = 4,
                          tol: float = 1e-3, max_step: float = 0.5, target: float | None = None,
+                         hold: Sequence[int] = (),
                          log: Callable[[str], None] | None = None) -> ActiveSetResult:
     """Clear every configuration of ``indices`` by an active-set (cutting-plane) loop: the
     ballast is optimised (:func:`clearance_optimisation`'s problem) on the active set only,
@@ -762,7 +896,7 @@ def active_set_clearance(model: SweepModel, catalog: StoreCatalog,
     Raises:
         InputError: malformed ``indices``, ``initial``, ``capacity``, ``add`` or scalars.
     """
-    indices, m0 = _check(model, catalog, design, indices, mass0, scale=scale,
+    indices, m0 = _check(model, catalog, design, indices, mass0, hold, scale=scale,
                          required=required, rho=rho, penalty=penalty, tol=tol,
                          max_step=max_step)
     active = [int(i) for i in initial]
@@ -779,7 +913,7 @@ def active_set_clearance(model: SweepModel, catalog: StoreCatalog,
     target = required * (1 + 2 * tol) if target is None else target
     if not np.isfinite(target) or target < required:
         raise InputError(f"target: expected a margin >= required ({required}), got {target!r}")
-    solver = _Solver(model, catalog, design, scale, target, rho, max_step)
+    solver = _Solver(model, catalog, design, scale, target, rho, max_step, hold)
     z = jnp.asarray(m0 / scale)
     out = ActiveSetResult(solver.masses(z), False, np.empty((0, 0)))
     for r in range(rounds):

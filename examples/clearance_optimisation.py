@@ -1,24 +1,28 @@
 """Clearance optimisation of the fighter catalog: the smallest store changes (ballast masses,
-pylon stiffness changes) that clear every configuration to 1.15 V_D, found by an active-set
-loop and verified by independent full sweeps.
+pylon stiffness changes, per store kind or per station) that clear every configuration to
+1.15 V_D, found by an active-set loop and verified by independent full sweeps.
 
 1. The clearance sweep of the catalog (jaxelastic.sweep.run.run_sweep, DLM GAFs, Mach 0.8 and
    0.9 matched points): the baseline (or read back with --baseline FILE.h5, a store that
    run_sweep made with the same model: its fingerprint is checked).
-2. The flagged configurations (a margin below 1.15). The design (--design STORE:WHAT,...):
-   per item a point ballast on a body node (WHAT = nose, cg, tail; kg) or a change of one
-   pylon section stiffness (WHAT = connector.EI_y- softens the store's pitch connector,
-   connector.GJ+ stiffens its yaw; per cent), carried wherever the catalog carries that
-   store (a tank's in each of its fuel states). Flagged configurations that carry none of
-   the design's stores do not depend on it and are reported apart.
-3. The active-set loop (jaxelastic.sweep.optimise.active_set_clearance): the ballasts are
+2. The design (--design STORE:WHAT[@S1/S2],...): per item a point ballast on a body node
+   (WHAT = nose, cg, tail; kg) or a change of one pylon section stiffness (WHAT =
+   connector.EI_y- softens the store's pitch connector, connector.GJ+ stiffens its yaw; per
+   cent), carried wherever the catalog carries that store (a tank's in each of its fuel
+   states), or only at the stations after @. The default full design is the per-station
+   decoupler design of docs/clearance-optimisation.md, its softenings held at 99 % (--hold).
+   Flagged configurations that carry none of the design's stores do not depend on it and
+   are reported apart.
+3. The active-set loop (jaxelastic.sweep.optimise.active_set_clearance): the design values are
    optimised (augmented Lagrangian on the KS-aggregated margin, implicit-rule gradient) on
-   the active set, the lowest --initial flagged configurations with each design store
-   represented; then
-4. verification: run_sweep of the whole catalog with the optimised ballasts (the engine's own
+   the active set: the lowest --initial configurations below the target, each design store
+   represented, of a sweep of the starting design (full mode; --initial-from another store,
+   or the baseline's in --small); then
+4. verification: run_sweep of the whole catalog with the optimised values (the engine's own
    path, not the differentiable wrapper), every configuration and condition counted; the
    lowest --add of the configurations still below 1.15 join the active set, and 3-4 repeat
-   until a verification sweep finds none.
+   until a verification sweep finds none. The summary reports the mass added and every
+   stiffness change.
 
     python examples/clearance_optimisation.py --out DIR [--baseline base.h5] [--write]
     python examples/clearance_optimisation.py --small   # CI: 6 configurations, Mach 0.9, 8 points
@@ -43,11 +47,14 @@ from jaxelastic.sweep.optimise import (REQUIRED_MARGIN, StoreBallast, active_set
 from jaxelastic.sweep.results import ResultStore
 from jaxelastic.sweep.run import run_sweep, sweep_fingerprint
 
-# the best design of the direct scan, verified by run_sweep: 84 of 1,792 configurations still
-# below 1.15 (docs/clearance-optimisation.md)
-FULL_DESIGN = ("heavy_missile:connector.EI_y-,heavy_missile:connector.GJ+,tank:connector.EI_y-,"
-               "bomb:nose")
-FULL_START = "99,300,99,250"
+# the start of the full run: the design of the direct lever scan (decoupler pylons, per-station
+# yaw changes, a light nose ballast on the outboard light missile), 2 of 1,792 configurations
+# below 1.15 when swept in full; the optimiser clears the rest (docs/clearance-optimisation.md)
+FULL_DESIGN = ("heavy_missile:connector.EI_y-,heavy_missile:connector.GJ+@S1/S2/S3,"
+               "tank:connector.EI_y-,bomb:connector.EI_y-,light_missile:connector.EI_y-,"
+               "tank:connector.GJ+@S1/S2,heavy_missile:connector.GJ-@S4,light_missile:nose@S4")
+FULL_START = "99,300,99,99,99,100,50,10"
+FULL_HOLD = "0,2,3,4"
 SMALL_DESIGN = "heavy_missile:tail"
 
 
@@ -63,24 +70,27 @@ def sweep(model, configs, path, baseline=None):
     return r["margin"], (r["found"] > 0) & (r["converged"] == 0)
 
 
-def parse_design(text: str) -> list[tuple[str, str]]:
-    """``"store:what,..."`` -> ``[(store, what), ...]``: ``what`` a ballast position (``nose``,
-    ``cg``, ``tail``; default tail) or a pylon stiffness change ``section.key-`` (softened)
-    / ``section.key+`` (stiffened), e.g. ``heavy_missile:connector.EI_y-``."""
+def parse_design(text: str) -> list[tuple[str, str, tuple]]:
+    """``"store:what@S1/S2,..."`` -> ``[(store, what, stations), ...]``: ``what`` a ballast
+    position (``nose``, ``cg``, ``tail``; default tail) or a pylon stiffness change
+    ``section.key-`` (softened) / ``section.key+`` (stiffened), e.g.
+    ``heavy_missile:connector.EI_y-``; ``@S1/S2`` the stations where it acts (default every
+    station)."""
     out = []
     for item in text.split(","):
-        store, _, what = item.strip().partition(":")
-        out.append((store, what or "tail"))
+        item, _, where = item.strip().partition("@")
+        store, _, what = item.partition(":")
+        out.append((store, what or "tail", tuple(where.split("/")) if where else ()))
     return out
 
 
-def design_variable(catalog, store: str, what: str, hard_point):
+def design_variable(catalog, store: str, what: str, stations: tuple, hard_point):
     """The variable of one ``parse_design`` item (a ballast or a stiffness change)."""
     if what[-1:] in "+-" and "." in what:
         section, _, key = what[:-1].partition(".")
         return store_stiffness(catalog, store, hard_point, section, key,
-                               -1.0 if what.endswith("-") else 1.0)
-    return store_ballast(catalog, store, hard_point, what)
+                               -1.0 if what.endswith("-") else 1.0, stations=stations)
+    return store_ballast(catalog, store, hard_point, what, stations=stations)
 
 
 def initial_set(low: np.ndarray, flagged: np.ndarray, carries: np.ndarray, n: int) -> list:
@@ -111,10 +121,13 @@ def write_results(s: dict) -> None:
         f"{s['configurations']} configurations x {s['conditions']} conditions (Mach 0.8, "
         f"0.9 matched points). Design: {design}; total {s['ballast_total_kg']:.2f} kg per "
         f"set of one of each store. Active-set loop: {len(s['rounds'])} rounds, each an "
-        f"optimisation on the active set and a verification run_sweep of the whole catalog.",
+        f"optimisation on the active set and a verification run_sweep of the whole catalog. "
+        f"Still below 1.15: "
+        + ", ".join(f"`{f['name']}` {min(f['margin']):.4f}" for f in s["failing_after"])
+        + (" (none)." if not s["failing_after"] else "."),
         "",
-        "| round | active set | ballast [kg] | KS (active) | verification: below 1.15 | "
-        "verified min margin |",
+        "| round | active set | design values (% of stiffness, kg of ballast, in design "
+        "order) | KS (active) | verification: below 1.15 | verified min margin |",
         "|---|---|---|---|---|---|",
         *[f"| {r['round']} | {len(r['active'])} | "
           f"{', '.join(f'{m:.2f}' for m in np.atleast_1d(r['mass']))} | {r['ks']:.5f} | "
@@ -132,7 +145,9 @@ def write_results(s: dict) -> None:
         f"{s['unconfirmed_onsets']['after']} |",
         "",
         f"Cleared: {s['cleared']}. Wall time on the shared machine: baseline "
-        f"{s['seconds']['baseline']:.0f} s, optimisation {s['seconds']['optimisation']:.0f} s, "
+        f"{s['seconds']['baseline']:.0f} s (0: read from --baseline), starting design's sweep "
+        f"{s['seconds'].get('start_sweep', 0.0):.0f} s (0: --initial-from), optimisation "
+        f"{s['seconds']['optimisation']:.0f} s, "
         f"verification sweeps {s['seconds']['verification']:.0f} s "
         f"({len(s['rounds'])} sweeps), total {s['seconds']['total']:.0f} s.",
     ])
@@ -146,8 +161,10 @@ def main() -> None:
     ap.add_argument("--baseline", default=None, help="reuse this baseline run_sweep store")
     ap.add_argument("--initial-from", default=None,
                     help="choose the first active set from the margins of this run_sweep "
-                         "store of the same catalog (e.g. made with other engine settings, "
-                         "no fingerprint check); the baseline is then read after the loop")
+                         "store of the same catalog (e.g. a sweep of the starting design; no "
+                         "fingerprint check; the baseline is then read after the loop), or "
+                         "'baseline'; default: the baseline's (--small), else a sweep of the "
+                         "starting design (DIR/start.h5)")
     ap.add_argument("--design", default=None,
                     help=f"STORE:POSITION,... (default {FULL_DESIGN}; --small {SMALL_DESIGN})")
     ap.add_argument("--mass0", default=None,
@@ -163,6 +180,10 @@ def main() -> None:
     ap.add_argument("--max-step", type=float, default=0.5,
                     help="trust radius: largest change of a variable per iteration "
                          "[100 kg or 100 %%]")
+    ap.add_argument("--hold", default=None,
+                    help="numbers (from 0) of --design items held at --mass0, not optimised "
+                         f"(default {FULL_HOLD} for the default design: its decoupler "
+                         "softenings, at their 99 %% bound)")
     ap.add_argument("--outer", type=int, default=3)
     ap.add_argument("--inner", type=int, default=4)
     ap.add_argument("--write", action="store_true", help="record in benchmarks/RESULTS.md")
@@ -190,37 +211,51 @@ def main() -> None:
                         rfa_iterations=100 if a.small else 1000)
     catalog = db.store_catalog
     hard_point = db.fighter.hard_points["S1"]  # as the store database (stores.store_database)
-    design = [design_variable(db.catalog, s, p, hard_point) for s, p in parse_design(design_text)]
+    design = [design_variable(db.catalog, s, p, st, hard_point)
+              for s, p, st in parse_design(design_text)]
     start = a.mass0 or (None if a.small or a.design else FULL_START)
+    held = a.hold or (None if a.small or a.design else FULL_HOLD)
+    hold = [int(x) for x in held.split(",")] if held else []
     mass0 = (np.array([float(x) for x in start.split(",")]) if start is not None
              else np.full(len(design), 100.0))
     configs = db.configs
     if a.small:  # the first configurations with the heavy missile at S4, and two without it
         configs = configs.subset(np.r_[np.nonzero(
             ["S4=heavy_missile" in n for n in configs.names])[0][:4], [0, 2]])
-    loaded = [{tok.partition("=")[2] for tok in n.split(",")} for n in configs.names]
-    carries = np.array([[bool(cfg & set(d.entries)) for d in design] for cfg in loaded])
+    loaded = [dict(tok.split("=", 1) for tok in n.split(",")) for n in configs.names]
+    carries = np.array([[any(e in d.entries and d.acts_at(st) for st, e in cfg.items())
+                         for d in design] for cfg in loaded])
     def baseline():
         t0 = time.perf_counter()
         before, unconfirmed = sweep(model, configs, os.path.join(out, "baseline.h5"), a.baseline)
         return before, unconfirmed, time.perf_counter() - t0
 
     any_store = carries.any(axis=1)
-    if a.initial_from is not None:
+    from_file = a.initial_from not in (None, "baseline")
+    late = from_file and a.baseline is None  # the baseline sweep after the loop
+    if not late:
+        before, unconfirmed0, t_base = baseline()
+    t_start_sweep = 0.0
+    if from_file:
         with ResultStore.open(a.initial_from) as store:
             r = store.read()
         if list(r["name"]) != list(configs.names):
             sys.exit(f"--initial-from {a.initial_from}: another set of configurations")
         select = r["margin"].min(axis=1)
-    else:
-        before, unconfirmed0, t_base = baseline()
+    elif a.small or a.initial_from == "baseline":
         select = before.min(axis=1)
-    initial = initial_set(select, select < REQUIRED_MARGIN, carries, a.initial)
+    else:  # the starting design's own sweep: its failures are not the baseline's
+        t0 = time.perf_counter()
+        select = sweep(design_model(model, catalog, design, mass0), configs,
+                       os.path.join(out, "start.h5"))[0].min(axis=1)
+        t_start_sweep = time.perf_counter() - t0
+    limit = max(REQUIRED_MARGIN, a.target or REQUIRED_MARGIN)  # candidates: below the target
+    initial = initial_set(select, select < limit, carries, a.initial)
     if not initial:
         sys.exit(f"no flagged configuration carries a store of {design_text}")
     print(f"{len(configs)} configurations x {len(conds)} conditions; first active set "
           f"{len(initial)} of the {(select < REQUIRED_MARGIN).sum()} below {REQUIRED_MARGIN} "
-          f"({'--initial-from' if a.initial_from else 'baseline'})", flush=True)
+          f"({a.initial_from or ('baseline' if a.small else 'start.h5')})", flush=True)
 
     seconds = dict(verification=0.0)
 
@@ -237,9 +272,10 @@ def main() -> None:
     res = active_set_clearance(model, catalog, design, configs.indices, verify, initial,
                                capacity=a.capacity, add=a.add, rounds=a.rounds, mass0=mass0,
                                outer=a.outer, inner=a.inner, max_step=a.max_step,
-                               target=a.target, log=lambda s: print(s, flush=True))
+                               target=a.target, hold=hold,
+                               log=lambda s: print(s, flush=True))
     t_opt = time.perf_counter() - t0 - seconds["verification"]
-    if a.initial_from is not None:
+    if late:
         before, unconfirmed0, t_base = baseline()
     low0 = before.min(axis=1)
     flagged = low0 < REQUIRED_MARGIN
@@ -251,10 +287,11 @@ def main() -> None:
     mass = np.atleast_1d(res.mass)
     summary = dict(
         command=command, configurations=len(configs), conditions=len(conds),
-        design=[dict(store=s, position=p, entries=sorted(d.entries), change=d.label,
-                     value=float(m), unit=d.unit, store_mass_kg=float(d.store.mass),
+        design=[dict(store=s, position=p, stations=list(st) or "all", entries=sorted(d.entries),
+                     change=d.label, value=float(m), unit=d.unit,
+                     store_mass_kg=float(d.store.mass),
                      **({"ballast_kg": float(m)} if isinstance(d, StoreBallast) else {}))
-                for (s, p), d, m in zip(parse_design(design_text), design, mass)],
+                for (s, p, st), d, m in zip(parse_design(design_text), design, mass)],
         ballast_total_kg=float(sum(m for d, m in zip(design, mass)
                                    if isinstance(d, StoreBallast))),
         cleared=bool(res.cleared),
@@ -270,7 +307,8 @@ def main() -> None:
         not_carrying_unchanged=float(np.max(np.abs(after[~any_store] - before[~any_store])))
         if (~any_store).any() else None,
         unconfirmed_onsets=dict(before=int(unconfirmed0.sum()), after=verify.unconfirmed),
-        seconds=dict(baseline=t_base, optimisation=t_opt, verification=seconds["verification"],
+        seconds=dict(baseline=t_base, start_sweep=t_start_sweep, optimisation=t_opt,
+                     verification=seconds["verification"],
                      total=time.perf_counter() - t_start),
         failing_after=[dict(name=configs.names[i], margin=after[i].tolist())
                        for i in np.nonzero(fail_after)[0][:40]],
@@ -281,6 +319,10 @@ def main() -> None:
         json.dump(summary, f, indent=1)
     print(json.dumps({k: v for k, v in summary.items() if k not in ("history", "rounds")},
                      indent=1))
+    print(f"design ({'cleared' if res.cleared else 'NOT cleared'}): mass added "
+          f"{summary['ballast_total_kg']:.2f} kg per set of one of each store; "
+          + "; ".join(f"{d['store']} {d['change']} {d['value']:.2f} {d['unit']}"
+                      for d in summary["design"]))
     if a.write and not a.small:
         write_results(summary)
 

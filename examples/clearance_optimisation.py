@@ -47,13 +47,14 @@ from jaxelastic.sweep.optimise import (REQUIRED_MARGIN, StoreBallast, active_set
 from jaxelastic.sweep.results import ResultStore
 from jaxelastic.sweep.run import run_sweep, sweep_fingerprint
 
-# the start of the full run: the design of the direct lever scan (decoupler pylons, per-station
-# yaw changes, a light nose ballast on the outboard light missile), 2 of 1,792 configurations
-# below 1.15 when swept in full; the optimiser clears the rest (docs/clearance-optimisation.md)
+# the start of the full run: the best design of the direct lever scan (decoupler pylons,
+# per-station yaw changes, small per-station ballasts on the outboard light missile and the S2
+# bomb), 1 of 1,792 configurations below 1.15 when swept in full (docs/clearance-optimisation.md)
 FULL_DESIGN = ("heavy_missile:connector.EI_y-,heavy_missile:connector.GJ+@S1/S2/S3,"
                "tank:connector.EI_y-,bomb:connector.EI_y-,light_missile:connector.EI_y-,"
-               "tank:connector.GJ+@S1/S2,heavy_missile:connector.GJ-@S4,light_missile:nose@S4")
-FULL_START = "99,300,99,99,99,100,50,10"
+               "tank:connector.GJ+@S1/S2,heavy_missile:connector.GJ-@S4,light_missile:nose@S4,"
+               "bomb:tail@S2")
+FULL_START = "99,300,99,99,99,100,50,10,25"
 FULL_HOLD = "0,2,3,4"
 SMALL_DESIGN = "heavy_missile:tail"
 

@@ -49,12 +49,13 @@ from jaxelastic.sweep.run import run_sweep, sweep_fingerprint
 
 # the start of the full run: the best design of the direct lever scan (decoupler pylons,
 # per-station yaw changes, small per-station ballasts on the outboard light missile and the S2
-# bomb), 1 of 1,792 configurations below 1.15 when swept in full (docs/clearance-optimisation.md)
+# bomb); swept in full it clears all 1,792 configurations, lowest margin 1.1537
+# (docs/clearance-optimisation.md)
 FULL_DESIGN = ("heavy_missile:connector.EI_y-,heavy_missile:connector.GJ+@S1/S2/S3,"
                "tank:connector.EI_y-,bomb:connector.EI_y-,light_missile:connector.EI_y-,"
                "tank:connector.GJ+@S1/S2,heavy_missile:connector.GJ-@S4,light_missile:nose@S4,"
-               "bomb:tail@S2")
-FULL_START = "99,300,99,99,99,100,50,10,25"
+               "bomb:tail@S2,light_missile:connector.GJ-@S4")
+FULL_START = "99,300,99,99,99,100,50,10,25,50"
 FULL_HOLD = "0,2,3,4"
 SMALL_DESIGN = "heavy_missile:tail"
 
@@ -251,7 +252,14 @@ def main() -> None:
                        os.path.join(out, "start.h5"))[0].min(axis=1)
         t_start_sweep = time.perf_counter() - t0
     limit = max(REQUIRED_MARGIN, a.target or REQUIRED_MARGIN)  # candidates: below the target
-    initial = initial_set(select, select < limit, carries, a.initial)
+    candidates = select < limit
+    if not (candidates & carries.any(axis=1)).any():
+        # a cleared start: its lowest configurations are the constraints the optimiser keeps
+        # while it lowers the design's free values (the verification sweeps still see all)
+        print(f"the starting design has no configuration below {limit:.4f}: the first active "
+              f"set is its {a.initial} lowest", flush=True)
+        candidates = np.ones(len(select), bool)
+    initial = initial_set(select, candidates, carries, a.initial)
     if not initial:
         sys.exit(f"no flagged configuration carries a store of {design_text}")
     print(f"{len(configs)} configurations x {len(conds)} conditions; first active set "

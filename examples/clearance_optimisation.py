@@ -10,7 +10,8 @@ pylon stiffness changes, per store kind or per station) that clear every configu
    connector.EI_y- softens the store's pitch connector, connector.GJ+ stiffens its yaw; per
    cent), carried wherever the catalog carries that store (a tank's in each of its fuel
    states), or only at the stations after @. The default full design is the per-station
-   decoupler design of docs/clearance-optimisation.md, its softenings held at 99 % (--hold).
+   decoupler design of docs/clearance-optimisation.md (it clears the catalog with 35 kg of
+   ballast), its stiffness changes held (--hold), so that the loop lowers its two ballasts.
    Flagged configurations that carry none of the design's stores do not depend on it and
    are reported apart.
 3. The active-set loop (jaxelastic.sweep.optimise.active_set_clearance): the design values are
@@ -56,7 +57,7 @@ FULL_DESIGN = ("heavy_missile:connector.EI_y-,heavy_missile:connector.GJ+@S1/S2/
                "tank:connector.GJ+@S1/S2,heavy_missile:connector.GJ-@S4,light_missile:nose@S4,"
                "bomb:tail@S2,light_missile:connector.GJ-@S4")
 FULL_START = "99,300,99,99,99,100,50,10,25,50"
-FULL_HOLD = "0,2,3,4"
+FULL_HOLD = "0,1,2,3,4,5,6,9"  # every stiffness change: the optimiser sets the two ballasts
 SMALL_DESIGN = "heavy_missile:tail"
 
 
@@ -184,8 +185,8 @@ def main() -> None:
                          "[100 kg or 100 %%]")
     ap.add_argument("--hold", default=None,
                     help="numbers (from 0) of --design items held at --mass0, not optimised "
-                         f"(default {FULL_HOLD} for the default design: its decoupler "
-                         "softenings, at their 99 %% bound)")
+                         f"(default {FULL_HOLD} for the default design: its stiffness "
+                         "changes, the decoupler softenings at their 99 %% bound)")
     ap.add_argument("--outer", type=int, default=3)
     ap.add_argument("--inner", type=int, default=4)
     ap.add_argument("--write", action="store_true", help="record in benchmarks/RESULTS.md")

@@ -25,8 +25,9 @@ may act on one store). Which stores and which variables is decided by measuremen
 built-in fighter (docs/clearance-optimisation.md): one ballast per store kind moves the
 failures into the multi-heavy-store loadings; decoupler pylons (the pitch connectors of the
 heavy missile, the tank, the bomb and the light missile softened 99 %) with per-station yaw
-stiffness changes and small ballasts on the outboard light missile and the S2 bomb fix all
-472 baseline failures and leave 1 new one of the 1,792 configurations (not cleared). The
+stiffness changes and small ballasts on the outboard light missile and the S2 bomb clear all
+1,792 configurations of the default catalog (472 fail at the baseline); the active-set loop
+lowers those ballasts from 35 to 24 kg, verified by a full sweep. The
 objective is ``sum_i z_i``, ``z = value / s``: with the default ``s`` = 100, 1 kg of
 ballast weighs as 1 % of stiffness change.
 

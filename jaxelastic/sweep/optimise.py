@@ -424,11 +424,17 @@ def design_model(model: SweepModel, catalog: StoreCatalog,
             if acting:
                 groups.setdefault(acting, []).append(s)
     everywhere = [g for g, st in groups.items() if len(st) == len(names)]
-    cat = catalog
-    for g in everywhere:  # changes at every station: one catalog, as the store database
+
+    def changed(base: StoreCatalog, g: tuple) -> tuple[StoreCatalog, list]:
+        """``base`` with the stores of variables ``g`` changed, and their entries."""
         entries = store_entries([ds[i] for i in g], [masses[i] for i in g])
         for name, store in entries:
-            cat = with_entry(cat, name, store)
+            base = with_entry(base, name, store)
+        return base, entries
+
+    cat = catalog
+    for g in everywhere:  # changes at every station: one catalog, as the store database
+        cat, _ = changed(cat, g)
         _, *masses = _serial(cat.K, *masses)  # one group after the other (_serial)
     table = coupling_table(aircraft, cat)
     fields = ("MAA", "MAB", "MBB", "KAA", "KAB", "KBB", "phi_AB")
@@ -436,11 +442,8 @@ def design_model(model: SweepModel, catalog: StoreCatalog,
         if g in everywhere:
             continue
         _, *masses = _serial(table.KAA, *masses)
-        changed = catalog
-        entries = store_entries([ds[i] for i in g], [masses[i] for i in g])
-        for name, store in entries:
-            changed = with_entry(changed, name, store)
-        part = coupling_table(aircraft, changed)
+        at_stations, entries = changed(catalog, g)
+        part = coupling_table(aircraft, at_stations)
         rows = np.array(st)[:, None]
         cols = np.array([catalog.index(name) for name, _ in entries])[None, :]
         table = replace(table, **{f: getattr(table, f).at[rows, cols].set(
@@ -649,7 +652,6 @@ class _Solver:
 
         self.evaluate = jax.jit(evaluate)
 
-    @staticmethod
     @staticmethod
     def direction(k: float, dk: np.ndarray, lam: float, pen: float, radius: float,
                   z: np.ndarray | None = None, upper: np.ndarray | None = None,

@@ -18,7 +18,8 @@ pylon stiffness changes, per store kind or per station) that clear every configu
    optimised (augmented Lagrangian on the KS-aggregated margin, implicit-rule gradient) on
    the active set: the lowest --initial configurations below the target, each design store
    represented, of a sweep of the starting design (full mode; --initial-from another store,
-   or the baseline's in --small); then
+   or the baseline's in --small), or its lowest --initial configurations if none is below the
+   target (a cleared start, whose values the loop then lowers); then
 4. verification: run_sweep of the whole catalog with the optimised values (the engine's own
    path, not the differentiable wrapper), every configuration and condition counted; the
    lowest --add of the configurations still below 1.15 join the active set, and 3-4 repeat

@@ -19,12 +19,21 @@ has built the basis's GAF tables (disk cache), and compares the report folders
   converged-basis re-run's work).
 
 Run:  python benchmarks/clearance_mode_count.py [--bases 16:48:6 24:72:9 32:96:12]
-          [--out DIR] [--reuse] [--write]
+          [--limit N] [--out DIR] [--reuse] [--write]
+      python benchmarks/clearance_mode_count.py --small [--out DIR]
       python benchmarks/clearance_mode_count.py --compare DIR1 DIR2 ... [--write]
           (report folders of earlier runs, the last the reference)
 
-No small mode: each job is the whole default job (4 to 25 minutes on the shared 2-core machine);
-tests/sweep/test_mode_count.py tests the comparison on constructed report folders.
+Each full-mode job is the whole default job (4 to 25 minutes on the shared 2-core machine).
+``--limit N`` passes ``--limit N`` to every job (the first N configurations). ``--small`` runs
+the same code path (GAF process, timed job, comparison) end to end at small bases
+(``6:18:3 8:24:4``: the GAF process of each takes about 15 s from an empty cache), on the first
+16 configurations at Mach 0.8 only and without the store-aerodynamics repeat (step 6 with
+increments): a check that the script works, not a result, so its report folders go to a new
+temporary folder unless ``--out`` is given and ``--small --write`` is refused. Each job still
+compiles its whole pipeline (most of its minute), so the small mode takes about 2 minutes.
+tests/sweep/test_mode_count.py tests the comparison on constructed report folders and runs the
+small mode.
 """
 
 from __future__ import annotations
@@ -36,12 +45,17 @@ import os
 import re
 import subprocess
 import sys
+import tempfile
 from typing import Sequence
 
 import numpy as np
 
 TITLE = "Clearance: mode count of the coupled basis (benchmarks/clearance_mode_count.py)"
 DEFAULT_BASES = ("16:48:6", "24:72:9", "32:96:12")
+SMALL_BASES = ("6:18:3", "8:24:4")
+SMALL_LIMIT = 16
+# one condition and no store-aerodynamics repeat: each costs every job its own compilations
+SMALL_EXTRA = ("--mach", "0.8", "--store-aero", "none")
 
 
 def parse_basis(text: str) -> tuple[int, int, int]:
@@ -151,27 +165,53 @@ def time_v(text: str) -> dict:
 
 
 def run_job(basis: tuple[int, int, int], folder: str, extra: Sequence[str] = ()) -> dict:
-    """Build the basis's GAF cache in one process, then time the clearance job in another."""
+    """Build the basis's GAF cache in one process, then time the clearance job in another
+    (``extra``: more ``jaxelastic clearance`` options, ``--mach`` also read here); returns
+    :func:`time_v` of the job.
+
+    ``time.txt`` (the job's ``time -v`` report, which ``--reuse`` takes as "finished") is
+    written only for a complete job: exit status 0, or 1 with the job's JSON document on stdout
+    naming a critical case whose onset did not converge (the command's documented exit 1).
+    Anything else, an uncaught exception's exit 1 included, raises RuntimeError with the tail
+    of the job's stderr.
+    """
     n, na, ns = basis
     machs = extra[list(extra).index("--mach") + 1] if "--mach" in extra else "0.8,0.9"
+    # the GAF tables are the only disk-cached part of the job's database (the store modes are
+    # recomputed by the job), so this process builds only them
     subprocess.run([sys.executable, "-c",
-                    "import jaxelastic.sweep.clearance as c; c.fighter_database("
-                    f"({machs},), n_aircraft={na}, n_store_modes={ns})"], check=True)
+                    "from jaxelastic.models.fighter_system import aircraft_database as a\n"
+                    f"for m in ({machs},): a(m, n_aircraft={na})"], check=True)
     cmd = ["/usr/bin/time", "-v", sys.executable, "-c",
            "import sys; from jaxelastic.cli import main; sys.exit(main(sys.argv[1:]))",
            "clearance", "--json",
            "--out", folder, "--modes", str(n), "--aircraft-modes", str(na), "--store-modes",
            str(ns), *extra]
     p = subprocess.run(cmd, capture_output=True, text=True)
+    if p.returncode not in (0, 1) or (p.returncode == 1 and not unconverged(p.stdout)):
+        raise RuntimeError(f"{' '.join(cmd)} exited {p.returncode}:\n{p.stderr[-2000:]}")
     with open(os.path.join(folder, "time.txt"), "w") as f:
         f.write(p.stderr)
-    if p.returncode not in (0, 1):  # 1: a critical onset unconfirmed, still a complete job
-        raise RuntimeError(f"{' '.join(cmd)} exited {p.returncode}:\n{p.stderr[-2000:]}")
     return time_v(p.stderr)
+
+
+def unconverged(stdout: str) -> bool:
+    """Whether ``stdout`` is a clearance ``--json`` document with a critical case whose onset
+    did not converge: the one exit status 1 that is a complete job (a traceback exits 1 too)."""
+    try:
+        doc = json.loads(stdout)
+    except ValueError:
+        return False
+    return isinstance(doc, dict) and any(not c.get("converged", True)
+                                         for c in doc.get("critical", ()))
 
 
 def markdown(folders: Sequence[str], costs: Sequence[dict | None], command: str,
              load: str = "") -> str:
+    """The comparison of the report folders ``folders`` (the last the reference) as the
+    markdown of the RESULTS section: a cost and flag table per basis, a margin table per
+    screening basis and the missed onsets; ``costs`` are :func:`time_v` figures (None:
+    unknown)."""
     runs = [read_summary(f) for f in folders]
     ref = runs[-1]
     lines = [f"Command: `{command}`" + (f"; load average before the runs: {load}" if load else ""),
@@ -213,14 +253,27 @@ def markdown(folders: Sequence[str], costs: Sequence[dict | None], command: str,
 
 
 def main(argv: Sequence[str] | None = None) -> str:
+    """Run (or, with ``--compare``, read) the jobs, print the comparison and return it (the
+    markdown recorded by ``--write``)."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--bases", nargs="+", default=list(DEFAULT_BASES))
-    ap.add_argument("--out", default="clearance-mode-count", help="folder of the report folders")
+    ap.add_argument("--bases", nargs="+",
+                    help=f"default {' '.join(DEFAULT_BASES)} ({' '.join(SMALL_BASES)} with "
+                         "--small)")
+    ap.add_argument("--limit", type=int, help="analyse only the first N configurations "
+                                              f"(default all; {SMALL_LIMIT} with --small)")
+    ap.add_argument("--out", help="folder of the report folders (default clearance-mode-count; "
+                                  "a new temporary folder with --small)")
     ap.add_argument("--reuse", action="store_true",
                     help="keep a basis's finished report folder (and its time.txt)")
     ap.add_argument("--compare", nargs="+", help="compare these report folders only")
     ap.add_argument("--write", action="store_true", help="record in benchmarks/RESULTS.md")
+    ap.add_argument("--small", action="store_true",
+                    help="small bases and configurations, one Mach number (module docstring)")
     a = ap.parse_args(argv)
+    if a.small and a.write:
+        ap.error("--small --write: the small mode's figures are not results; drop --write")
+    if a.limit is not None and a.limit < 1:
+        ap.error(f"--limit: expected a positive integer, got {a.limit}")
     load = open("/proc/loadavg").read().split()[:3] if os.path.exists("/proc/loadavg") else []
     if a.compare:
         folders, costs = a.compare, []
@@ -229,21 +282,27 @@ def main(argv: Sequence[str] | None = None) -> str:
             costs.append(time_v(open(t).read()) if os.path.exists(t) else None)
         command = "python benchmarks/clearance_mode_count.py --compare " + " ".join(folders)
     else:
+        names = a.bases or list(SMALL_BASES if a.small else DEFAULT_BASES)
         try:
-            bases = [parse_basis(b) for b in a.bases]
+            bases = [parse_basis(b) for b in names]
         except ValueError as e:
             ap.error(str(e))
+        limit = a.limit if a.limit is not None else SMALL_LIMIT if a.small else None
+        extra = (["--limit", str(limit)] if limit else []) + (list(SMALL_EXTRA) if a.small else [])
+        out = a.out or (tempfile.mkdtemp(prefix="clearance-mode-count-small-") if a.small
+                        else "clearance-mode-count")
         folders, costs = [], []
         for b in bases:
-            folder = os.path.join(a.out, "modes-{}-{}-{}".format(*b))
+            folder = os.path.join(out, "modes-{}-{}-{}".format(*b))
             done = os.path.exists(os.path.join(folder, "time.txt"))
             if a.reuse and done:
                 costs.append(time_v(open(os.path.join(folder, "time.txt")).read()))
             else:
-                costs.append(run_job(b, folder))
+                costs.append(run_job(b, folder, extra))
             folders.append(folder)
             print(f"basis {b}: {costs[-1]}", flush=True)
-        command = "python benchmarks/clearance_mode_count.py --bases " + " ".join(a.bases)
+        command = ("python benchmarks/clearance_mode_count.py" + (" --small" if a.small else "")
+                   + " --bases " + " ".join(names) + (f" --limit {limit}" if limit else ""))
     body = markdown(folders, costs, command, "" if a.compare else " ".join(load))
     print(body)
     if a.write:

@@ -1,8 +1,10 @@
-"""benchmarks/clearance_mode_count.py: comparison of clearance report folders of two bases."""
+"""benchmarks/clearance_mode_count.py: comparison of clearance report folders of two bases
+(constructed folders), the exit-status rule of its jobs, and its small mode end to end."""
 
 import csv
 import json
 import os
+import re
 import sys
 
 import pytest
@@ -94,3 +96,39 @@ def test_bad_basis_names_the_option(text):
     with pytest.raises(ValueError, match="--bases"):
         mc.parse_basis(text)
     assert mc.parse_basis("16:48:6") == (16, 48, 6)
+
+
+def test_small_mode_runs_both_jobs_and_compares_them(tmp_path, capsys):
+    """Structure only, not figures. About 2 minutes on the 2-core machine: each of the two jobs
+    spends most of its minute compiling its pipeline, whatever its size."""
+    body = mc.main(["--small", "--out", str(tmp_path)])
+    progress = re.findall(r"^basis \((\d+), (\d+), (\d+)\): \{'wall_s'",
+                          capsys.readouterr().out, re.M)
+    assert [":".join(b) for b in progress] == list(mc.SMALL_BASES)   # one line per job
+    for basis in mc.SMALL_BASES:
+        folder = tmp_path / ("modes-" + basis.replace(":", "-"))
+        # time.txt is written only for a complete job (run_job)
+        assert mc.time_v((folder / "time.txt").read_text())["wall_s"] > 0
+        doc = json.loads((folder / "summary.json").read_text())
+        assert doc["configurations"] == mc.SMALL_LIMIT and doc["mach"] == [0.8]
+        assert [doc["n_modes"], doc["aircraft_modes"], doc["store_modes"]] == \
+            [int(x) for x in basis.split(":")]
+    lines = body.splitlines()
+    cost = [ln for ln in lines if ln.startswith(("| 6 : 18 : 3 |", "| 8 : 24 : 4 |"))]
+    assert len(cost) == 2 and all(ln.count("|") == 9 and " - |" not in ln for ln in cost)
+    margin = [ln for ln in lines if ln.startswith("| 6 | ")]   # the one screening basis
+    assert len(margin) == 1 and margin[0].count("|") == 10
+    assert "--small --bases 6:18:3 8:24:4 --limit 16" in body
+
+
+def test_small_mode_refuses_write(capsys):
+    with pytest.raises(SystemExit):
+        mc.main(["--small", "--write"])
+    assert "--small --write" in capsys.readouterr().err
+
+
+def test_exit_1_is_a_complete_job_only_when_a_critical_onset_did_not_converge():
+    assert mc.unconverged(json.dumps({"critical": [{"converged": True},
+                                                   {"converged": False}]}))
+    assert not mc.unconverged(json.dumps({"critical": [{"converged": True}]}))
+    assert not mc.unconverged("Traceback (most recent call last):\n")

@@ -9,12 +9,15 @@ Two per-configuration loops, neither using JAX in its flutter work:
     (``A_i -> X_A^T A_i X_A``, ``D -> X_A^T D``, ``E -> E X_A``), the state matrix of seed 000
     Eq. 18 and its eigenvalues at every path point, the roots followed along the path by the
     engine's matching (:func:`tracked`), the first rise of a branch's damping
-    ``2 Re s / Im s`` (roots above ``f_min``) through ``DETECTION_TOL``, bisected
+    ``2 Re s / Im s`` (roots above ``f_min`` and inside the GAF table's frequency range,
+    :func:`judged_damping`) through ``DETECTION_TOL``, bisected
     ``BISECTIONS`` times on the branches rising in that interval, then the real bordered Newton iteration of ``baselines.newton``
     (central differences for ``dD/dy``) on the tabulated harmonic equation
     ``(-omega^2 I + (1 + i g) diag(omega_j^2) - q X_A^T Q_AA(omega b / V) X_A) x = 0`` in
     ``(t, omega)``, with SciPy's not-a-knot cubic spline of the table (an implementation
-    independent of jaxelastic's), and the engine's acceptance window. A plain loop branches:
+    independent of jaxelastic's), and the engine's acceptance window; the least stable root
+    at every path point confirmed on the g-method's equation of the same spline
+    (:func:`tabulated_damping`). A plain loop branches:
     a path without an onset skips the bisection and Newton steps (the vectorised engine
     computes and discards them).
 (a) :func:`direct_configuration` -- what an engineer without the fictitious-mass database runs
@@ -116,10 +119,52 @@ def path(s: Settings, mach: float, rho_f: float, t: float) -> tuple[float, float
     return t, rho_f
 
 
-def oscillatory_damping(w: np.ndarray, f_min: float) -> np.ndarray:
-    """``2 Re s / Im s`` of roots with ``Im s > 2 pi f_min``, ``-G_REAL`` for the others."""
-    osc = w.imag > 2 * np.pi * f_min
-    return np.where(osc, 2 * w.real / np.where(osc, w.imag, 1.0), -G_REAL)
+def judged_damping(w: np.ndarray, f_min: float, omega_max) -> np.ndarray:
+    """``2 Re s / Im s`` of roots with ``2 pi f_min < Im s <= omega_max``, ``-G_REAL`` for the
+    others (:func:`jaxelastic.sweep.engine.judged_damping`)."""
+    ok = (w.imag > 2 * np.pi * f_min) & (w.imag <= omega_max)
+    return np.where(ok, 2 * w.real / np.where(ok, w.imag, 1.0), -G_REAL)
+
+
+def tabulated_damping(s: "Settings", spline, K_g: np.ndarray, V: float, rho: float,
+                      w: np.ndarray, g: np.ndarray) -> float:
+    """The engine's step 5 at one point (:func:`jaxelastic.sweep.engine.tabulated_damping`):
+    the judged root of largest damping ``g`` among the state-space roots ``w`` refined by
+    Newton (:func:`baselines.newton`) on the g-method's flutter equation of the tabulated GAF
+    (SciPy spline ``spline`` and its derivative, ``k`` clamped to the table), its damping
+    replacing the fit's when it converges to a judged root within 25 % in frequency; the
+    larger of that and the next root's fit damping."""
+    top = int(np.argmax(g))
+    second = float(np.max(np.delete(g, top))) if g.size > 1 else -G_REAL
+    if g[top] <= -G_REAL:
+        return max(float(g[top]), second)
+    n, q, omega_max = K_g.shape[0], 0.5 * rho * V * V, s.k[-1] * V / s.b_ref
+
+    def D(y):
+        kk = min(abs(y[1]) * s.b_ref / V, s.k[-1])
+        Q = spline(kk) + (y[0] * s.b_ref / V) * (-1j * spline(kk, 1))
+        if y[1] < 0:
+            Q = np.conj(Q)
+        K = K_g if y[1] >= 0 else np.conj(K_g)
+        return (y[0] + 1j * y[1]) ** 2 * np.eye(n) + K - q * Q
+
+    y0 = np.array([w[top].real, w[top].imag])
+    D0 = D(y0 * (1 + 1e-9))
+    x = np.ones(n, complex)
+    for _ in range(2):
+        x = np.linalg.solve(D0, x)
+        x = x / np.linalg.norm(x)
+    y, _, ok = newton(D, y0, x, x, np.array([abs(w[top])] * 2), tol=1e-12, max_iter=40,
+                      max_step=0.25)
+    g_tab = judged_damping(np.array([y[0] + 1j * y[1]]), s.f_min, omega_max)[0]
+    ok = bool(ok and np.all(np.isfinite(y)) and abs(y[1] - y0[1]) <= 0.25 * y0[1]
+              and g_tab > -G_REAL)
+    return max(float(g_tab if ok else g[top]), second)
+
+
+def order_up(s_grid: np.ndarray) -> np.ndarray:
+    """Each point's roots by decreasing imaginary part (stable, as the engine's argsort)."""
+    return np.argsort(-s_grid.imag, axis=1, kind="stable")
 
 
 def tracked(s_grid: np.ndarray) -> np.ndarray:
@@ -169,12 +214,15 @@ def evaluate_condition(s: Settings, c: int, omega2: np.ndarray, Qr: np.ndarray,
         return state_matrix(omega2, fit, s.g_struct, s.b_ref, V, rho)
 
     s_grid = np.stack([np.linalg.eigvals(A_at(t)) for t in t_grid])
-    g_all = oscillatory_damping(s_grid, s.f_min)
-    G = g_all.max(axis=1)
-    order = np.argsort(-s_grid.imag, axis=1, kind="stable")[:, :n]
+    VR = np.array([path(s, mach, rho_f, t) for t in t_grid])
+    g_all = judged_damping(s_grid, s.f_min, (s.k[-1] * VR[:, 0] / s.b_ref)[:, None])
+    order = order_up(s_grid)[:, :n]
     g_curve = np.take_along_axis(g_all, order, axis=1)[:, ::-1]
     f_curve = np.take_along_axis(s_grid, order, axis=1)[:, ::-1].imag / (2 * np.pi)
-    VR = np.array([path(s, mach, rho_f, t) for t in t_grid])
+    spline = scipy.interpolate.CubicSpline(s.k, Qr, axis=0, bc_type="not-a-knot")
+    K_g = np.diag(omega2 * (1 + 1j * s.g_struct))
+    G = np.array([tabulated_damping(s, spline, K_g, V, rho, w, g)
+                  for (V, rho), w, g in zip(VR, s_grid, g_all)])
     eas_grid = VR[:, 0] * np.sqrt(VR[:, 1] / isa.RHO0)
     inside = eas_grid <= v_ref * (1 + 1e-12)
     g_env = float(np.max(np.where(inside, G, -G_REAL)))
@@ -183,9 +231,13 @@ def evaluate_condition(s: Settings, c: int, omega2: np.ndarray, Qr: np.ndarray,
                frequency_hz=0.0, k=0.0,
                margin=float((eas_grid[0] if start else eas_grid[-1]) / v_ref),
                g_envelope=g_env, unstable_start=start, g_curve=g_curve, f_curve=f_curve)
-    s_tr = tracked(s_grid)
-    g_tr = oscillatory_damping(s_tr, s.f_min)
-    rise = (g_tr[:-1] < DETECTION_TOL) & (g_tr[1:] >= DETECTION_TOL)
+    m = min(s_grid.shape[1], n + (max(s_grid.shape[1] - 2 * n, 0) + 1) // 2)  # upper half
+    s_tr = tracked(np.take_along_axis(s_grid, order_up(s_grid)[:, :m], axis=1))
+    w_max = (s.k[-1] * VR[:, 0] / s.b_ref)[:, None]
+    g_tr = judged_damping(s_tr, s.f_min, w_max)
+    beyond = s_tr.imag > w_max  # a root coming into the table's range does not rise
+    rise = ((g_tr[:-1] < DETECTION_TOL) & (g_tr[1:] >= DETECTION_TOL)
+            & ~(beyond[:-1] & ~beyond[1:]))
     cross = np.flatnonzero(rise.any(axis=1))
     if cross.size == 0:
         return out
@@ -196,16 +248,16 @@ def evaluate_condition(s: Settings, c: int, omega2: np.ndarray, Qr: np.ndarray,
         mid = 0.5 * (lo + hi)
         w = np.linalg.eigvals(A_at(mid))
         s_mid = w[np.argmin(np.abs(w[None, :] - 0.5 * (s_lo + s_hi)[:, None]), axis=1)]
-        if np.any(rising & (oscillatory_damping(s_mid, s.f_min) >= 0.0)):
+        w_max = s.k[-1] * path(s, mach, rho_f, mid)[0] / s.b_ref
+        if np.any(rising & (judged_damping(s_mid, s.f_min, w_max) >= 0.0)):
             hi, s_hi = mid, s_mid
         else:
             lo, s_lo = mid, s_mid
-    b = np.argmax(np.where(rising, oscillatory_damping(s_hi, s.f_min), -np.inf))
+    w_max = s.k[-1] * path(s, mach, rho_f, hi)[0] / s.b_ref
+    b = np.argmax(np.where(rising, judged_damping(s_hi, s.f_min, w_max), -np.inf))
     w, vec = np.linalg.eig(A_at(hi))
     j = np.argmin(np.abs(w - s_hi[b]))
     x0, omega0 = vec[:n, j], w[j].imag
-    spline = scipy.interpolate.CubicSpline(s.k, Qr, axis=0, bc_type="not-a-knot")
-    K_g = np.diag(omega2 * (1 + 1j * s.g_struct))
 
     def harmonic(y):
         V, rho = path(s, mach, rho_f, y[0])

@@ -38,7 +38,18 @@ Per configuration (an integer catalog index per station):
    reference speed; and ``unstable_start``: ``g_max >= DETECTION_TOL`` at the path's first
    point (the path never is stable: the status "unstable at start",
    :func:`jaxelastic.sweep.clearance.status`; without a later onset its margin is that of
-   the first point, not of the path's end).
+   the first point, not of the path's end). With the state-space method ``g_max`` at each
+   grid point is confirmed on the *tabulated* GAF (:func:`tabulated_damping`: the least
+   stable root refined by Newton on the g-method's equation), as the onset is in step 4.
+
+Roots judged (:func:`judged_damping`): oscillatory, above ``f_min``, and inside the GAF
+table's frequency range at the point's airspeed, ``Im s <= k_max V / b_ref``. Read from the
+fit at 32 coupled modes (96 + 12), the roots beyond it (coupled modes up to 250 Hz against
+46-62 Hz covered on the default paths) made 177 of the 1,792 configurations of the default
+job "unstable at start" (the clean aircraft among them, 254 Hz at ``g = +4.6e-5``) and 724
+damped above zero in the envelope; judged and confirmed on the table, 1 (a store mode that
+moves no lifting surface, at ``g ~ 1e-5``) and 31 above ``DETECTION_TOL`` (docs/clearance.md,
+"Mode count").
 
 Until the per-branch rule the onset was the first rise of ``g_max`` itself through the
 tolerance, which a root already above it at the first point hides for the whole path: on
@@ -76,7 +87,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from functools import partial
-from typing import Sequence
+from typing import Any, Sequence
 
 import jax
 import jax.numpy as jnp
@@ -87,7 +98,7 @@ from jax import lax
 from jaxelastic.ase import state_space
 from jaxelastic.flutter.crossing import DETECTION_TOL
 from jaxelastic.flutter.g import roots_at_speed
-from jaxelastic.flutter.matrix import harmonic_matrix
+from jaxelastic.flutter.matrix import harmonic_matrix, method_matrix
 from jaxelastic.flutter.newton import null_newton
 from jaxelastic.flutter.pk import separate_duplicates, initial_roots
 from jaxelastic.flutter.result import G_REAL
@@ -100,9 +111,13 @@ from jaxelastic.structure.coupling import (AircraftModes, CouplingTable, StoreCa
 from jaxelastic.sweep.atmosphere import RHO0
 from jaxelastic.sweep.envelope import Condition, path
 from jaxelastic.system import AeroelasticSystem, InputError
-from jaxelastic.tabulated import cubic_spline
+from jaxelastic.tabulated import CubicSpline, cubic_spline
 
-BISECTIONS = 30  # halvings of the onset interval before Newton (2^-30 of a grid step)
+# Halvings of the onset interval before Newton: 2^-10 of a grid step. Each is one eigenvalue
+# decomposition of the state matrix per configuration and condition, and Newton on the
+# tabulated equation refines the point to 1e-12 whatever the start's last digits: 30 took
+# 1.5 times the chunk's CPU of 10 at 32 modes, for the same confirmed onsets.
+BISECTIONS = 10
 NEWTON_WINDOW = 4  # grid intervals a refined onset may lie from the fit's
 QUANTITIES = ("found", "converged", "speed", "eas", "density", "frequency_hz", "k",
               "margin", "g_envelope", "unstable_start")
@@ -166,7 +181,7 @@ def fit_weights(k: np.ndarray, mass: Array, stiffness: Array, V: float, q: float
 
 
 @partial(jax.tree_util.register_dataclass,
-         data_fields=["table", "k", "Q", "fit", "t", "mach", "rho_fixed", "v_ref", "b_ref",
+         data_fields=["table", "k", "Q", "Q_second", "fit", "t", "mach", "rho_fixed", "v_ref", "b_ref",
                       "f_min", "g_struct"],
          meta_fields=["kind", "n_modes", "method", "fit_weights"])
 @dataclass(frozen=True)
@@ -177,6 +192,10 @@ class SweepModel:
         table: :class:`~jaxelastic.structure.coupling.CouplingTable`.
         k: ``(n_k,)`` reduced frequencies of the GAF tables.
         Q: ``(n_c, n_k, n_A, n_A)`` aircraft GAF per condition.
+        Q_second: ``(n_c, n_k, n_A, n_A)`` the second ``k``-derivatives of the not-a-knot
+            spline of each ``Q`` at its knots (:func:`~jaxelastic.tabulated.cubic_spline`,
+            linear in the table, so ``X_A^T Q'' X_A`` are those of the projected table: a
+            configuration's spline is a projection, not a solve, :func:`project_on_modes`).
         fit: the minimum-state :class:`~jaxelastic.rfa.RationalFit` of each condition's
             table, stacked along a leading axis ``n_c`` (``None`` unless ``method`` is
             ``"state-space"``: the other methods use the table itself).
@@ -194,6 +213,7 @@ class SweepModel:
     table: CouplingTable
     k: Array
     Q: Array
+    Q_second: Array
     fit: RationalFit | None
     t: Array
     mach: Array
@@ -280,8 +300,9 @@ def sweep_model(aircraft: AircraftModes, catalog: StoreCatalog, k: np.ndarray,
         if not bool(fit.converged) and not np.isfinite(float(fit.error)):
             raise InputError(f"Q[{j}]: the minimum-state fit failed (error {float(fit.error)})")
         fits.append(fit)
+    Q = jnp.asarray(np.stack([np.asarray(q) for q in Q]), complex)
     return SweepModel(
-        table, jnp.asarray(k), jnp.asarray(np.stack([np.asarray(q) for q in Q]), complex),
+        table, jnp.asarray(k), Q, jnp.stack([cubic_spline(k, q).second for q in Q]),
         jax.tree.map(lambda *a: jnp.stack(a), *fits) if fits else None,
         jnp.asarray(np.stack([c.t for c in conditions])),
         jnp.asarray([c.mach for c in conditions]), jnp.asarray([c.rho_fixed for c in conditions]),
@@ -290,9 +311,21 @@ def sweep_model(aircraft: AircraftModes, catalog: StoreCatalog, k: np.ndarray,
         method, weights)
 
 
-def _oscillatory_damping(s: Array, f_min: Array) -> Array:
-    osc = jnp.imag(s) > 2 * jnp.pi * f_min
-    return jnp.where(osc, 2 * jnp.real(s) / jnp.where(osc, jnp.imag(s), 1.0), -G_REAL)
+def judged_damping(s: Array, f_min: Array, omega_max: Array) -> Array:
+    """``g = 2 Re s / Im s`` of the roots ``s`` (any shape) the clearance judges, ``-G_REAL``
+    for the others: oscillatory roots with ``2 pi f_min < Im s <= omega_max``.
+
+    ``omega_max = k_max V / b_ref`` is the highest frequency the GAF table covers at the
+    airspeed ``V`` of the roots (``k_max`` its last reduced frequency). Beyond it a root's
+    damping is the rational fit's extrapolation (or, for the p-k and g methods, the spline's):
+    with the fighter's table (``k <= 2``, 46-62 Hz on the default paths) the 32-mode basis has
+    coupled modes up to 250 Hz (``k`` up to 11), and the projected fit gave them damping up to
+    ``+1e-2`` at the path's first point, the clean aircraft among them
+    (docs/clearance.md, "Mode count"). They are not judged: their aerodynamics are not known.
+    """
+    w = jnp.imag(s)
+    judged = (w > 2 * jnp.pi * f_min) & (w <= omega_max)
+    return jnp.where(judged, 2 * jnp.real(s) / jnp.where(judged, w, 1.0), -G_REAL)
 
 
 def track_roots(s: Array) -> Array:
@@ -334,15 +367,23 @@ def track_roots(s: Array) -> Array:
     return jnp.concatenate([jnp.arange(m)[None, :], perms])
 
 
-def first_rise(g: Array, tol: float) -> tuple[Array, Array, Array]:
+def first_rise(g: Array, tol: float, entered: Array | None = None) -> tuple[Array, Array, Array]:
     """``(i, rising, found)``: the first grid interval ``[i, i + 1]`` in which the damping of
     a branch, ``g (n_points, m)`` (columns followed by :func:`track_roots`), rises through
     ``tol`` (``g[i, b] < tol <= g[i + 1, b]``), the ``(m,)`` mask of the branches that do
     there, and whether there is one (else ``i = 0``). Identity of a branch matters only
     inside the interval: any other branch may already be unstable, or restabilise in the same
     interval. Which rising branch is the onset is left to the caller (the state-space method
-    bisects on all of them)."""
+    bisects on all of them).
+
+    ``entered`` ``(n_points - 1, m)``: where True the branch only comes into judgement at
+    ``i + 1`` (beyond the GAF table at ``i``, :func:`judged_damping`); that is no rise: on a
+    matched-point path the table's top frequency ``k_max V / b_ref`` grows with the
+    temperature, and a 55 Hz root of the 32-mode fit, slightly positive where first judged,
+    was taken for an onset ahead of a 4.6 Hz one (unconfirmed, margin 0.71 against 1.138)."""
     rise = (g[:-1] < tol) & (g[1:] >= tol)
+    if entered is not None:
+        rise = rise & ~entered
     any_rise = jnp.any(rise, axis=1)
     i = jnp.argmax(any_rise)
     return i, rise[i], jnp.any(any_rise)
@@ -355,7 +396,12 @@ def project_on_modes(XA: Array, Q: Array, fit: RationalFit | None) -> tuple[Arra
     proj = lambda A: XA.T @ A @ XA  # noqa: E731
     fit_r = None if fit is None else replace(
         fit, A0=proj(fit.A0), A1=proj(fit.A1), A2=proj(fit.A2), D=XA.T @ fit.D, E=fit.E @ XA)
-    return jnp.einsum("ai,kab,bj->kij", XA, Q, XA), fit_r
+    return project_table(XA, Q), fit_r
+
+
+def project_table(XA: Array, T: Array) -> Array:
+    """``X_A^T T_k X_A`` of every ``T_k`` of a table ``T (n_k, n_A, n_A)``."""
+    return jnp.einsum("ai,kab,bj->kij", XA, T, XA)
 
 
 def evaluate_configuration(model: SweepModel, indices: Array) -> dict[str, Array]:
@@ -380,18 +426,23 @@ def evaluate_configuration(model: SweepModel, indices: Array) -> dict[str, Array
     cm = coupled_modes(cs, model.n_modes)
     XA = cm.vectors[:cs.n_aircraft]
 
-    def one(Q, fit, t_grid, mach, rho_f, v_ref):
+    def one(Q, Q_second, fit, t_grid, mach, rho_f, v_ref):
         Qr, fit_r = project_on_modes(XA, Q, fit)
+        # The spline projected, not refitted: no LAPACK call beside the onset search
+        # (the spline's solve, independent of it, deadlocked jaxlib 0.10.2: serial).
+        spline = CubicSpline(model.k, Qr, project_table(XA, Q_second))
         return evaluate_condition(model, cm.omega2, Qr, fit_r, t_grid, mach, rho_f, v_ref,
-                                  model.method)
+                                  model.method, spline)
 
     fit = model.fit if model.method == STATE_SPACE else None
-    return jax.vmap(one)(model.Q, fit, model.t, model.mach, model.rho_fixed, model.v_ref)
+    return jax.vmap(one)(model.Q, model.Q_second, fit, model.t, model.mach, model.rho_fixed,
+                         model.v_ref)
 
 
 def evaluate_condition(model: SweepModel, omega2: Array, Qr: Array, fit_r: RationalFit | None,
                        t_grid: Array, mach: Array, rho_f: Array, v_ref: Array,
-                       method: str = STATE_SPACE) -> dict[str, Array]:
+                       method: str = STATE_SPACE,
+                       spline: CubicSpline | None = None) -> dict[str, Array]:
     """Steps 3-5 of the module doc for mass-normalised modes on one condition's path.
 
     Args:
@@ -401,6 +452,7 @@ def evaluate_condition(model: SweepModel, omega2: Array, Qr: Array, fit_r: Ratio
         t_grid: ``(n_points,)`` path grid.
         mach, rho_f, v_ref: the condition's Mach number, fixed density, reference EAS.
         method: one of :data:`METHODS` (static; module doc).
+        spline: the not-a-knot spline of ``Qr`` in ``k`` (default: fitted here).
 
     Returns:
         the per-condition entries of :func:`evaluate_configuration` (scalars and curves).
@@ -409,7 +461,7 @@ def evaluate_condition(model: SweepModel, omega2: Array, Qr: Array, fit_r: Ratio
     system = AeroelasticSystem(M=jnp.eye(n), K=jnp.diag(omega2), B=jnp.zeros((n, n)),
                                k=model.k, Q=Qr, b_ref=model.b_ref, rho=rho_f,
                                g_struct=jnp.full(n, model.g_struct))
-    spline = cubic_spline(model.k, Qr)
+    spline = cubic_spline(model.k, Qr) if spline is None else spline
     if method == STATE_SPACE:
         def roots(t, vectors=False):
             V, rho = path(model.kind, mach, rho_f, t)
@@ -421,25 +473,29 @@ def evaluate_condition(model: SweepModel, omega2: Array, Qr: Array, fit_r: Ratio
         s_grid = jax.vmap(roots)(t_grid)                       # (n_pts, 2 n + n_a)
     else:
         s_grid, x_grid = _path_roots(model, system, spline, method, t_grid, mach, rho_f)
-    g_all = _oscillatory_damping(s_grid, model.f_min)
-    G = jnp.max(g_all, axis=1)
+    V_grid, rho_grid = jax.vmap(lambda t: path(model.kind, mach, rho_f, t))(t_grid)
+    top_omega = lambda V: model.k[-1] * V / model.b_ref  # noqa: E731  (the table's end)
+    g_all = judged_damping(s_grid, model.f_min, top_omega(V_grid)[:, None])
     order = jnp.argsort(-jnp.imag(s_grid), axis=1)[:, :n]
     s_top = jnp.take_along_axis(s_grid, order, axis=1)[:, ::-1]
     g_curve = jnp.take_along_axis(g_all, order, axis=1)[:, ::-1]
     f_curve = jnp.imag(s_top) / (2 * jnp.pi)
-    V_grid, rho_grid = jax.vmap(lambda t: path(model.kind, mach, rho_f, t))(t_grid)
     eas_grid = V_grid * jnp.sqrt(rho_grid / RHO0)
     inside = eas_grid <= v_ref * (1 + 1e-12)
-    g_env = jnp.max(jnp.where(inside, G, -G_REAL))
 
     # Step 4, per branch: the roots matched from point to point (track_roots), the onset the
     # first interval where any branch's damping rises through DETECTION_TOL, whatever the
     # others do (one already slightly positive, one restabilising in the same interval).
-    perm = track_roots(s_grid)
+    # Only the upper half plane is followed: its roots are at most n + ceil(n_a / 2) (n modes,
+    # n_a aerodynamic lags, whose roots may pair up), and the matching is O(m^3) per point.
+    m = min(s_grid.shape[1], n + (max(s_grid.shape[1] - 2 * n, 0) + 1) // 2)
+    upper = jnp.argsort(-jnp.imag(s_grid), axis=1)[:, :m]
+    perm = jnp.take_along_axis(upper, track_roots(jnp.take_along_axis(s_grid, upper, axis=1)),
+                               axis=1)
     s_tr = jnp.take_along_axis(s_grid, perm, axis=1)
     g_tr = jnp.take_along_axis(g_all, perm, axis=1)
-    i, rising, found = first_rise(g_tr, DETECTION_TOL)
-    unstable_start = G[0] >= DETECTION_TOL
+    beyond = jnp.imag(s_tr) > top_omega(V_grid)[:, None]
+    i, rising, found = first_rise(g_tr, DETECTION_TOL, beyond[:-1] & ~beyond[1:])
     g_lo, g_hi = g_tr[i], g_tr[i + 1]
     if method == STATE_SPACE:
         # Bisection on the branches that rise in the interval (each followed to the root
@@ -452,15 +508,18 @@ def evaluate_condition(model: SweepModel, omega2: Array, Qr: Array, fit_r: Ratio
             lo, hi, s_lo, s_hi = ends
             mid = 0.5 * (lo + hi)
             w = roots(mid)
+            omega_max = top_omega(path(model.kind, mach, rho_f, mid)[0])
             near = jnp.argmin(jnp.abs(w[None, :] - 0.5 * (s_lo + s_hi)[:, None]), axis=1)
             s_mid = w[near]                                  # each branch at mid
-            up = jnp.any(rising & (_oscillatory_damping(s_mid, model.f_min) >= 0.0))
+            up = jnp.any(rising & (judged_damping(s_mid, model.f_min, omega_max) >= 0.0))
             return (jnp.where(up, lo, mid), jnp.where(up, mid, hi),
                     jnp.where(up, s_lo, s_mid), jnp.where(up, s_mid, s_hi))
 
         _, t0, _, s_end = lax.fori_loop(0, BISECTIONS, bisect,
                                         (t_grid[i], t_grid[i + 1], s_tr[i], s_tr[i + 1]))
-        b = jnp.argmax(jnp.where(rising, _oscillatory_damping(s_end, model.f_min), -jnp.inf))
+        V0 = path(model.kind, mach, rho_f, t0)[0]
+        g_end = judged_damping(s_end, model.f_min, top_omega(V0))
+        b = jnp.argmax(jnp.where(rising, g_end, -jnp.inf))
         w, vec = roots(t0, vectors=True)
         j = jnp.argmin(jnp.abs(w - s_end[b]))
         x0, omega0 = vec[:n, j], jnp.imag(w[j])
@@ -494,6 +553,18 @@ def evaluate_condition(model: SweepModel, omega2: Array, Qr: Array, fit_r: Ratio
             & (jnp.abs(y[1] - omega0) <= 0.25 * omega0) & (y[1] > 0)
             & jnp.all(jnp.isfinite(y)))
     ok = ok & near & found
+    # Step 5: the least stable judged root at each grid point, the fit's value confirmed on
+    # the tabulated GAF (tabulated_damping) as step 4 confirms the onset; after the onset
+    # search (serial), not beside it.
+    if method == STATE_SPACE:
+        y, s_grid, g_all = serial(y, s_grid, g_all)
+        G = jax.vmap(lambda t, V, s, g: tabulated_damping(
+            model, system, spline, path(model.kind, mach, rho_f, t)[1], V, s, g))(
+                t_grid, V_grid, s_grid, g_all)
+    else:
+        G = jnp.max(g_all, axis=1)
+    g_env = jnp.max(jnp.where(inside, G, -G_REAL))
+    unstable_start = G[0] >= DETECTION_TOL
     t_f = jnp.where(ok, y[0], t0)
     omega_f = jnp.where(ok, y[1], omega0)
     V_f, rho_ff = path(model.kind, mach, rho_f, t_f)
@@ -509,6 +580,78 @@ def evaluate_condition(model: SweepModel, omega2: Array, Qr: Array, fit_r: Ratio
                 k=jnp.where(found, omega_f * model.b_ref / V_f, 0.0),
                 margin=jnp.where(found, eas_f / v_ref, end), g_envelope=g_env,
                 unstable_start=unstable_start, g_curve=g_curve, f_curve=f_curve)
+
+
+def serial(first: Any, *then: Any) -> tuple:
+    """``(first, *then)`` unchanged in value, ``then`` made to depend on ``first``, so that the
+    computations using ``then`` start after ``first`` is computed.
+
+    Why: jaxlib 0.10.2's CPU LAPACK kernels split a batched call (Cholesky ``potrf``,
+    triangular solve ``trsm``, LU ``getrf``, ...) into tasks on XLA's intra-op thread pool
+    and block their pool thread until the tasks are done (``ParallelBatchMap``); XLA runs
+    independent operations concurrently on the same pool, so as many independent batched
+    LAPACK calls as the pool has threads (two on a 2-core machine) wait for tasks no free
+    thread can run: a deadlock (gdb stacks, docs/clearance-optimisation.md, "The hang").
+    Sequenced, one batched LAPACK call is in flight at a time.
+
+    The dependence is a data dependence: each array leaf of ``then`` gets ``0 * f`` added,
+    ``f`` an element of ``first`` (0 where not finite) behind an optimization barrier (so it
+    is not folded away).
+    An optimization barrier alone orders XLA's passes, not its CPU runtime, which starts an
+    operation as soon as the buffers it reads are written: with a barrier only, the
+    chunk function's tabulated damping check (:func:`tabulated_damping`) still ran beside the
+    onset search, and the 32-mode default job froze with ``ztrsm`` and ``dgetrf`` calls
+    waiting on each other (gdb)."""
+    f = jnp.real(lax.optimization_barrier(jnp.ravel(jax.tree.leaves(first)[0])[0]))
+    token = jnp.where(jnp.isfinite(f), f, 0) * 0  # 0 even for a non-finite f
+    then = jax.tree.map(
+        lambda x: x + token.astype(x.dtype) if jnp.issubdtype(x.dtype, jnp.inexact) else x,
+        then)
+    return (first,) + tuple(then)
+
+
+def tabulated_damping(model: SweepModel, system: AeroelasticSystem, spline, rho: Array,
+                      V: Array, s: Array, g: Array) -> Array:
+    """The largest judged damping at one path point, its fit value confirmed on the table.
+
+    ``s`` ``(N,)`` are the state-space roots at airspeed ``V`` and density ``rho``, ``g`` their
+    :func:`judged_damping`. The root of largest ``g`` starts Newton's method
+    (:func:`~jaxelastic.flutter.newton.null_newton`, start vector by two steps of inverse
+    iteration) on the g-method's flutter equation of the *tabulated* GAF,
+    ``(s^2 I + (1 + i g_s) diag(omega_j^2) - q (Q(ik) + Re(p) dQ/d(ik))) x = 0``,
+    ``p = s b_ref / V`` (Chen 2000; :func:`jaxelastic.flutter.matrix.method_matrix`): the
+    first-order continuation of the table off the imaginary axis, to which the fit's roots
+    are consistent to first order in ``Re p``, and which is exact where the damping changes
+    sign. Its root, when Newton converges to a judged root within 25 % of the fit's in
+    frequency, replaces the fit's value; otherwise the fit's is kept (the check can clear a
+    fit's artifact, never hide a root it cannot confirm). The result is the larger of that
+    and the next root's fit damping: an artifact of the fit is removed only from the root
+    it was on.
+
+    Returns ``-G_REAL`` when no root is judged.
+    """
+    top = jnp.argmax(g)
+    second = jnp.max(g.at[top].set(-G_REAL))
+    sys_p = system.replace(rho=rho)
+
+    def matrix(y):
+        return method_matrix("g", sys_p, spline, V, y[0], y[1])[0]
+
+    y0 = jnp.array([jnp.real(s[top]), jnp.imag(s[top])])
+    # Inverse iteration at a point just off the fit's root: D(y0) itself is singular when
+    # the fit is exact for the table.
+    D0 = matrix(y0 * (1 + 1e-9))
+    x = jnp.ones(system.n_modes, complex)
+    for _ in range(2):
+        x = jnp.linalg.solve(D0, x)
+        x = x / jnp.linalg.norm(x)
+    x = jnp.where(jnp.all(jnp.isfinite(x)), x, jnp.ones_like(x))
+    scale = jnp.abs(s[top])
+    y, _, ok = null_newton(matrix, y0, x, x, jnp.array([scale, scale]), max_step=0.25)
+    g_tab = judged_damping(y[0] + 1j * y[1], model.f_min, model.k[-1] * V / model.b_ref)
+    ok = (ok & jnp.all(jnp.isfinite(y)) & (jnp.abs(y[1] - y0[1]) <= 0.25 * y0[1])
+          & (g_tab > -G_REAL) & (g[top] > -G_REAL))
+    return jnp.maximum(jnp.where(ok, g_tab, g[top]), second)
 
 
 def _path_roots(model: SweepModel, system: AeroelasticSystem, spline, method: str,

@@ -96,9 +96,10 @@ Configurations that carry none of the design's stores do not depend on it.
 
 Evaluation order. The optimiser's evaluation runs configurations, conditions and tangent
 directions one after the other (``lax.map``) and puts barriers between independent parts
-(:func:`_serial`): jaxlib 0.10.2's batched CPU LAPACK kernels deadlock XLA's intra-op pool
-when as many of them as it has threads run at once (docs/clearance-optimisation.md, "The
-hang"); the sweep itself (:func:`jaxelastic.sweep.run.run_sweep`) is not affected.
+(:func:`jaxelastic.sweep.engine.serial`): jaxlib 0.10.2's batched CPU LAPACK kernels
+deadlock XLA's intra-op pool when as many of them as it has threads run at once
+(docs/clearance-optimisation.md, "The hang"); the sweep's chunk function
+(:func:`jaxelastic.sweep.run.run_sweep`) has one such barrier of its own.
 """
 
 from __future__ import annotations
@@ -119,7 +120,8 @@ from jaxelastic.structure.coupling import (StoreCatalog, StoreModes, couple_tabl
                                            coupling_table, store_with_mass)
 from jaxelastic.structure.fe import dof
 from jaxelastic.sweep.atmosphere import RHO0
-from jaxelastic.sweep.engine import SweepModel, evaluate_configuration, project_on_modes
+from jaxelastic.sweep.engine import (SweepModel, evaluate_configuration, project_on_modes,
+                                     serial)
 from jaxelastic.sweep.envelope import path
 from jaxelastic.sweep.stores import Catalog
 from jaxelastic.system import AeroelasticSystem, InputError
@@ -435,13 +437,13 @@ def design_model(model: SweepModel, catalog: StoreCatalog,
     cat = catalog
     for g in everywhere:  # changes at every station: one catalog, as the store database
         cat, _ = changed(cat, g)
-        _, *masses = _serial(cat.K, *masses)  # one group after the other (_serial)
+        _, *masses = serial(cat.K, *masses)  # one group after the other (engine.serial)
     table = coupling_table(aircraft, cat)
     fields = ("MAA", "MAB", "MBB", "KAA", "KAB", "KBB", "phi_AB")
     for g, st in groups.items():
         if g in everywhere:
             continue
-        _, *masses = _serial(table.KAA, *masses)
+        _, *masses = serial(table.KAA, *masses)
         at_stations, entries = changed(catalog, g)
         part = coupling_table(aircraft, at_stations)
         rows = np.array(st)[:, None]
@@ -467,23 +469,6 @@ def _system(model: SweepModel, omega2: Array, Qr: Array, rho: Array) -> Aeroelas
                              g_struct=jnp.full(n, model.g_struct))
 
 
-def _serial(first: Any, *then: Any) -> tuple:
-    """``(first, *then)`` unchanged, ``then`` made to depend on ``first`` (an XLA optimization
-    barrier), so that the computations using ``then`` start after ``first`` is computed.
-
-    Why: jaxlib 0.10.2's CPU LAPACK kernels split a batched call (Cholesky ``potrf``,
-    triangular solve ``trsm``, ...) into tasks on XLA's intra-op thread pool and block
-    their pool thread until the tasks are done (``ParallelBatchMap``); XLA runs independent
-    operations concurrently on the same pool, so as many independent batched LAPACK calls
-    as the pool has threads (two on a 2-core machine) wait for tasks no free thread can
-    run: a deadlock (gdb stacks, docs/clearance-optimisation.md). The margin's tangent
-    (the primal's coupled modes again, the implicit rule's null vectors) is independent of
-    the primal onset search and each implicit rule of the other, so without the barriers
-    they ran side by side; sequenced, one batched LAPACK call is in flight at a time."""
-    out = jax.lax.optimization_barrier((first,) + then)
-    return tuple(out)
-
-
 @jax.custom_jvp
 def configuration_margins(model: SweepModel, indices: Array) -> tuple[Array, Array, Array]:
     """Margins ``V_f,EAS / V_ref`` of one configuration at every condition, differentiable in
@@ -506,8 +491,8 @@ def _configuration_margins_jvp(primals, tangents):
     model, indices = primals
     dmodel, _ = tangents
     out = evaluate_configuration(model, indices)
-    # the tangent starts once the primal is done (_serial: the jaxlib deadlock)
-    out, model = _serial(out, model)
+    # the tangent starts once the primal is done (serial: the jaxlib deadlock)
+    out, model = serial(out, model)
     found, confirmed = out["found"], out["found"] & out["converged"]
     t_f = out["density"] if model.kind == "matched" else out["speed"]
 
@@ -530,7 +515,7 @@ def _configuration_margins_jvp(primals, tangents):
             dt, _ = implicit_tangents(s, ds, t, w, found, tabulated)
         else:
             dt_tab, _ = implicit_tangents(s, ds, t, w, confirmed, tabulated)
-            dt_tab, s, ds = _serial(dt_tab, s, ds)
+            dt_tab, s, ds = serial(dt_tab, s, ds)
             dt_fit, _ = implicit_tangents(s, ds, t, w, found & ~confirmed, fitted)
             dt = jnp.where(confirmed, dt_tab, dt_fit)
 
@@ -541,7 +526,7 @@ def _configuration_margins_jvp(primals, tangents):
         _, dm = jax.jvp(eas, (t,), (dt,))
         return jnp.where(found, dm, 0.0)
 
-    # one condition after the other (lax.map, not vmap: unbatched LAPACK calls, _serial)
+    # one condition after the other (lax.map, not vmap: unbatched LAPACK calls, serial)
     dmargin = jax.lax.map(lambda a: one(*a), (
         model.Q, model.fit, dmodel.Q, dmodel.fit, model.t, model.mach, model.rho_fixed,
         model.v_ref, t_f, 2 * jnp.pi * out["frequency_hz"], found, confirmed))
@@ -556,9 +541,9 @@ def batch_margins(model: SweepModel, indices: Array) -> tuple[Array, Array, Arra
     One configuration after the other (``lax.map``), not ``vmap``: a batched LAPACK call of
     jaxlib 0.10.2 blocks its thread-pool thread until its tasks on the same pool are done,
     and two of them in flight at once (the primal's and the tangent's, two of the tangent's)
-    deadlock a 2-thread pool (:func:`_serial`); unbatched calls run inline. Measured: two
-    independent ``vmap``-ed triangular solves (batch 256, 40 x 40) in one ``jit`` froze on
-    the first of 300 calls; the same under ``lax.map`` ran all 300 (/tmp script of this
+    deadlock a 2-thread pool (:func:`jaxelastic.sweep.engine.serial`); unbatched calls run
+    inline. Measured: two independent ``vmap``-ed triangular solves (batch 256, 40 x 40) in
+    one ``jit`` froze on the first of 300 calls; the same under ``lax.map`` ran all 300 (/tmp script of this
     session, docs/clearance-optimisation.md)."""
     return jax.lax.map(lambda i: configuration_margins(model, i), indices)
 
@@ -644,7 +629,7 @@ class _Solver:
         def evaluate(z, lam, pen, rows, mask):
             # forward mode (a handful of variables), one direction after the other: the
             # margins' JVP rule runs as written, the primal once, then each tangent, with no
-            # transposed pass and no LAPACK call batched over directions (_serial)
+            # transposed pass and no LAPACK call batched over directions (engine.serial)
             k, tangent, aux = jax.linearize(lambda z: ks(z, rows, mask), z, has_aux=True)
             dk = jnp.zeros_like(z).at[free].set(
                 jax.lax.map(tangent, jnp.eye(z.shape[0], dtype=z.dtype)[free]))  # held: 0

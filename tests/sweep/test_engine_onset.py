@@ -40,6 +40,7 @@ import pytest
 import scipy.optimize
 
 from jaxelastic.flutter.crossing import DETECTION_TOL
+from jaxelastic.flutter.result import G_REAL
 from jaxelastic.rfa.model import RationalFit
 from jaxelastic.sweep.atmosphere import RHO0
 from jaxelastic.sweep.engine import evaluate_condition, first_rise, track_roots
@@ -240,3 +241,65 @@ def _fighter_case(path):
         jnp.asarray(float(d["v_ref"]))))(jnp.asarray(d["omega2"]), jnp.asarray(d["Q"]), fit,
                                           jnp.asarray(d["t"]))
     return d, {q: np.asarray(v) for q, v in r.items()}
+
+
+def _with_mode_1(omega_1: float, fit_sign: float, table_sign: float, k_top: float = 1.0):
+    """The three-mode case with mode 1 at ``omega_1`` [rad/s], its aerodynamic damping term
+    ``A1 = sign a`` chosen separately for the rational fit and for the tabulated GAF (``a``
+    scaled so that ``|g_1| = 2e-5`` at the first point whatever ``omega_1``), and the table's
+    reduced frequencies ``linspace(0, k_top, 11)`` (same shapes: one compilation)."""
+    omega2, Q, fit = _case(neutral=True)
+    a = A_NEUTRAL * omega_1 / OMEGA[0]
+    omega2 = omega2.at[0].set(omega_1**2)
+    k = jnp.linspace(0.0, k_top, 11)
+    Q = Q.at[:, 0, 0].set(1j * k * table_sign * a)
+    fit = dataclasses.replace(fit, A1=fit.A1.at[0, 0].set(fit_sign * a))
+    return k, omega2, Q, fit
+
+
+def _evaluate_with_table(k, omega2, Q, fit) -> dict:
+    r = _compiled_k()(k, omega2, Q, fit)
+    return {q: np.asarray(v) for q, v in r.items()}
+
+
+@functools.cache
+def _compiled_k():
+    def run(k, omega2, Q, fit):
+        model = SimpleNamespace(kind="matched", k=k, b_ref=B, f_min=1.0, g_struct=0.0)
+        return evaluate_condition(model, omega2, Q, fit, jnp.asarray(COND.t),
+                                  jnp.asarray(COND.mach), jnp.asarray(0.0),
+                                  jnp.asarray(COND.v_ref), "state-space")
+    return jax.jit(run)
+
+
+def test_roots_beyond_the_table_are_not_judged(exact):
+    """Mode 1 at 60 Hz, unstable from the first point (fit and table agree), but above the
+    table's frequency range (``k <= 1``, ``b = 1 m``: 42-48 Hz on this path): not judged,
+    so the path is not unstable at start and the 2-3 onset is the one reported. With the
+    table extended to ``k = 2`` (84-96 Hz) the same root is judged: unstable at start."""
+    omega_1 = 2 * np.pi * 60.0
+    V_max = float(np.max(V))
+    assert omega_1 > 1.0 * V_max / B and omega_1 < 2.0 * float(np.min(V)) / B
+    r = _evaluate_with_table(*_with_mode_1(omega_1, +1.0, +1.0))
+    assert not bool(r["unstable_start"]) and float(r["g_envelope"]) < 0
+    assert bool(r["found"]) and bool(r["converged"])
+    assert float(r["density"]) == pytest.approx(exact["density"], rel=1e-8)
+    assert np.all(r["g_curve"][:, -1] == -G_REAL)  # the 60 Hz root: shown as not judged
+    r2 = _evaluate_with_table(*_with_mode_1(omega_1, +1.0, +1.0, k_top=2.0))
+    assert bool(r2["unstable_start"]) and float(r2["g_envelope"]) > 1e-5
+
+
+def test_start_and_envelope_damping_are_those_of_the_table():
+    """A fit wrong in the sign of mode 1's small damping: the fit says ``g_1 = +2e-5`` at the
+    first point (unstable at start), the tabulated GAF ``-2e-5``. The damping check on the
+    table (engine.tabulated_damping) clears the path's start; the fit's own roots, in
+    ``g_curve``, still show the positive damping. The other way round (fit stable, table
+    unstable) the start is unstable: the check reads the table, not the fit, both ways."""
+    omega_1 = float(OMEGA[0])
+    r = _evaluate_with_table(*_with_mode_1(omega_1, +1.0, -1.0))
+    assert r["g_curve"].max(axis=1)[0] == pytest.approx(2e-5, rel=0.05)
+    assert not bool(r["unstable_start"])
+    assert -2.5e-5 < float(r["g_envelope"]) < 0
+    r2 = _evaluate_with_table(*_with_mode_1(omega_1, -1.0, +1.0))
+    assert r2["g_curve"].max(axis=1)[0] < 0
+    assert bool(r2["unstable_start"]) and float(r2["g_envelope"]) > 1e-5

@@ -2,8 +2,10 @@
 against the number of configurations.
 
 Built-in fighter, default catalog (1,792 configurations), doublet-lattice GAFs at Mach 0.8 and
-0.9 (matched points), 16 coupled modes, 8 aerodynamic states, 24 points per path: the default
-job's sweep. One configuration is evaluated at both conditions everywhere below.
+0.9 (matched points), 16 coupled modes of 48 aircraft and 6 store modes, 8 aerodynamic states,
+24 points per path: the default job's sweep before the mode-count study made 32 : 96 : 12 the
+default, kept here as the basis of the recorded figures. One configuration is evaluated at
+both conditions everywhere below.
 
 1. Ratios, in one process, interleaved repeats (the machine is shared): the engine's chunk
    function (:func:`jaxelastic.sweep.run.compute_chunk`, one chunk of ``chunk_size_for``
@@ -56,7 +58,8 @@ TITLE = "Clearance sweep (bench_clearance.py)"
 SPEED_RTOL = 1e-8   # confirmed onsets, engine vs loop (b)
 ONSET_RTOL = 1e-6   # unconfirmed (bisected) onsets
 ASSEMBLY_RTOL = 1e-14  # direct FE assembly vs physical_matrices (sums in another order)
-SMALL = dict(options=Options(machs=(0.8,), n_points=8, n_modes=8, n_states=4),
+SMALL = dict(options=Options(machs=(0.8,), n_points=8, n_modes=8, n_aircraft=48,
+                             n_store_modes=6, n_states=4),
              rfa_iterations=50, sizes=[16], loop=2, direct=1, repeats=1, chunk=8,
              first="S1=-,S2=-,S3=-,S4=heavy_missile")  # flutters (docs/clearance.md)
 
@@ -64,7 +67,7 @@ SMALL = dict(options=Options(machs=(0.8,), n_points=8, n_modes=8, n_states=4),
 def build(opt: Options, rfa_iterations: int = 1000):
     """Steps 1-2 and the sweep model: ``(database, model, seconds)``."""
     t0 = time.perf_counter()
-    db = fighter_database(opt.machs)
+    db = fighter_database(opt.machs, n_aircraft=opt.n_aircraft, n_store_modes=opt.n_store_modes)
     conds = opt.conditions()
     model = sweep_model(db.aircraft, db.store_catalog, db.k, [db.Q[c.mach] for c in conds],
                         db.b_ref, conds, opt.n_modes, opt.n_states, opt.f_min, opt.g_struct,
@@ -315,7 +318,9 @@ def main() -> None:
 
 def measure(a: argparse.Namespace) -> dict:
     small = SMALL if a.small else None
-    opt = small["options"] if small else Options()
+    # full runs at the basis of the recorded figures (16 : 48 : 6, the default until the
+    # mode-count study, docs/clearance.md)
+    opt = small["options"] if small else Options(n_modes=16, n_aircraft=48, n_store_modes=6)
     rfa_iterations = small["rfa_iterations"] if small else 1000
     argv = " ".join(sys.argv[1:])
     res: dict = dict(command=f"python benchmarks/bench_clearance.py {argv}".strip(),

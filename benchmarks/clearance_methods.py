@@ -1,7 +1,8 @@
 """Clearance: the flutter method of the sweep (step 3) and of the repeat (step 6) compared.
 
 Built-in fighter, default catalog, doublet-lattice GAFs at Mach 0.8 and 0.9 (matched points),
-16 coupled modes, 24 points per path, 8 aerodynamic states (the default job's settings), on N
+16 coupled modes of 48 aircraft and 6 store modes, 24 points per path, 8 aerodynamic states
+(the default job's settings before the mode-count study, the basis of the recorded figures), on N
 configurations spread evenly over the catalog's enumeration order. For each method of
 :data:`jaxelastic.sweep.engine.METHODS` ("state-space": roots of one minimum-state fit per
 Mach; "g", "pk": the tabulated GAF, point by point on the matched path), in this process:
@@ -83,11 +84,11 @@ def main() -> None:
     if bad or not variants:
         ap.error(f"--methods: expected some of {', '.join(VARIANTS)}, got {a.methods!r}")
     if a.small:
-        opt = Options(n_points=8, n_modes=8, n_states=4)
+        opt = Options(n_points=8, n_modes=8, n_aircraft=48, n_store_modes=6, n_states=4)
         a.configs, a.chunk, a.repeats, a.cases = 4, 4, 1, 1
-    else:
-        opt = Options()
-    db = fighter_database(opt.machs)
+    else:  # the basis of the recorded figures (16 : 48 : 6, the default until the mode-count study)
+        opt = Options(n_modes=16, n_aircraft=48, n_store_modes=6)
+    db = fighter_database(opt.machs, n_aircraft=opt.n_aircraft, n_store_modes=opt.n_store_modes)
     conds = opt.conditions()
     pick = np.unique(np.linspace(0, len(db.configs) - 1, a.configs).round().astype(int))
     configs = db.configs.subset(pick)

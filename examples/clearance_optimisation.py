@@ -201,14 +201,17 @@ def main() -> None:
     t_start = time.perf_counter()
     command = "python examples/clearance_optimisation.py " + " ".join(sys.argv[1:])
     if a.small:
-        opt = Options(machs=(0.9,), n_points=8, n_modes=8, n_states=4)
+        opt = Options(machs=(0.9,), n_points=8, n_modes=8, n_aircraft=48, n_store_modes=6,
+                      n_states=4)
         a.initial, a.add, a.capacity, a.rounds, a.outer, a.inner = 2, 2, 4, 3, 2, 3
     else:
-        opt = Options()
+        # The basis the design below was found and verified at (16 : 48 : 6, the sweep's
+        # default until the mode-count study; docs/clearance-optimisation.md).
+        opt = Options(n_modes=16, n_aircraft=48, n_store_modes=6)
     design_text = a.design or (SMALL_DESIGN if a.small else FULL_DESIGN)
     out = a.out or tempfile.mkdtemp(prefix="clearance-opt-")
     os.makedirs(out, exist_ok=True)
-    db = fighter_database(opt.machs)
+    db = fighter_database(opt.machs, n_aircraft=opt.n_aircraft, n_store_modes=opt.n_store_modes)
     conds = opt.conditions()
     model = sweep_model(db.aircraft, db.store_catalog, db.k, [db.Q[c.mach] for c in conds],
                         db.b_ref, conds, opt.n_modes, opt.n_states, opt.f_min, opt.g_struct,

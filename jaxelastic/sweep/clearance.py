@@ -12,7 +12,7 @@ cases of a flutter clearance:
    (:func:`jaxelastic.sweep.run.run_sweep`, configurations x Mach, matched points or fixed
    density);
 4. the flutter-sensitive cases identified: margin ``V_f,EAS / V_ref`` below ``margin``
-   (default 1.15), damping inside the envelope above ``g_threshold``, an onset the
+   (default 1.15), damping inside the envelope above ``g_threshold`` (default 1e-6), an onset the
    tabulated-GAF refinement could not confirm, or a path already unstable at its first point
    (:func:`flag`, :func:`status`);
 5. incremental store GAFs of the stores involved in the sensitive cases
@@ -40,6 +40,7 @@ from typing import Any, Sequence
 import jax.numpy as jnp
 import numpy as np
 
+from jaxelastic.flutter.crossing import DETECTION_TOL
 from jaxelastic.structure.coupling import (AircraftModes, couple, coupled_modes,
                                            store_catalog)
 from jaxelastic.sweep.engine import DEFAULT_METHOD, check_method
@@ -49,6 +50,12 @@ from jaxelastic.sweep.stores import (EMPTY, Catalog, Configurations, enumerate_c
 from jaxelastic.system import InputError
 
 DEFAULT_MACHS = (0.8, 0.9)
+# The default coupled basis: 32 coupled modes of 96 fictitious-mass aircraft modes and 12
+# clamped modes per store, the basis the accuracy study verified against the direct path on
+# every branch (docs/clearance-accuracy.md). In the mode-count study (docs/clearance.md, "Mode
+# count") 24 : 72 : 9 moves its confirmed margins by a median -0.0017, while 16 : 48 : 6, the
+# earlier default, misses 41 of its 461 configurations with a confirmed onset below 1.15 V_D.
+N_MODES, N_AIRCRAFT, N_STORE_MODES = 32, 96, 12
 STORE_AERO = ("increments", "none")
 
 
@@ -81,8 +88,8 @@ class Database:
 
 
 def fighter_database(machs: Sequence[float] = DEFAULT_MACHS, antisymmetric: bool = False,
-                     catalog_path: str | None = None, n_aircraft: int = 48,
-                     n_store_modes: int = 6) -> Database:
+                     catalog_path: str | None = None, n_aircraft: int = N_AIRCRAFT,
+                     n_store_modes: int = N_STORE_MODES) -> Database:
     """Steps 1-2 for the built-in fighter with its doublet-lattice GAFs (cached on disk).
 
     Args:
@@ -130,6 +137,13 @@ class Options:
     ``n_aircraft`` fictitious-mass aircraft modes and ``n_store_modes`` clamped modes per
     mounted store (:func:`fighter_database`); ``n_modes <= n_aircraft`` (the clean aircraft's
     coupled basis is its aircraft modes).
+
+    ``g_threshold`` (step 4's damping flag) defaults to the onset rule's ``DETECTION_TOL``
+    (1e-6): a root within it of neutral is neutral to the screen. At 0 the flag rested on
+    the sign of rounding: store modes that move no lifting surface (store aerodynamics
+    neglected) have ``|g| ~ 1e-15``; in the default job 194 configurations have their largest
+    damping in the envelope in (0, 1e-6], and at 0 the flag would add 147 of them for nothing
+    else (docs/clearance.md, "Mode count").
     """
 
     machs: tuple = DEFAULT_MACHS
@@ -137,12 +151,12 @@ class Options:
     altitudes: tuple | None = None
     envelope: Envelope = FIGHTER_ENVELOPE
     margin: float = 1.15
-    g_threshold: float = 0.0
+    g_threshold: float = DETECTION_TOL
     top: float = 1.3
     n_points: int = 24
-    n_modes: int = 16
-    n_aircraft: int = 48
-    n_store_modes: int = 6
+    n_modes: int = N_MODES
+    n_aircraft: int = N_AIRCRAFT
+    n_store_modes: int = N_STORE_MODES
     n_states: int = 8
     f_min: float = 1.0
     g_struct: float = 0.0
@@ -165,6 +179,8 @@ class Options:
         if not (np.isfinite(self.margin) and 1.0 <= self.margin < self.top):
             raise InputError(f"margin: expected 1 <= margin < top ({self.top}), got "
                              f"{self.margin!r}")
+        if not (np.isfinite(self.g_threshold) and self.g_threshold >= 0):
+            raise InputError(f"g_threshold: expected a damping >= 0, got {self.g_threshold!r}")
         if int(self.n_critical) != self.n_critical or self.n_critical < 1:
             raise InputError(f"n_critical: expected a positive integer, got {self.n_critical!r}")
         name = {**BASIS_FIELDS, **(labels or {})}

@@ -16,9 +16,11 @@ finds the onsets, ``state-space``, ``g`` or ``pk`` (:data:`jaxelastic.sweep.engi
 docs/clearance.md); the sweep's method is part of the store's identity, so ``--resume`` refuses
 a store written with another.
 
-``--modes`` coupled modes (default 16) are taken from ``--aircraft-modes`` fictitious-mass
-aircraft modes (48) and ``--store-modes`` clamped modes per store (6): the default is a
-screening basis, not converged in mode count (docs/clearance.md, "Mode count").
+``--modes`` coupled modes (default 32) are taken from ``--aircraft-modes`` fictitious-mass
+aircraft modes (96) and ``--store-modes`` clamped modes per store (12), the basis verified
+against the direct path; ``--modes 16 --aircraft-modes 48 --store-modes 6`` (the default
+before the mode-count study) is faster and misses real onsets (docs/clearance.md, "Mode
+count").
 
 ``--json`` prints ``{"configurations": N, "mach": [...], "elapsed_s": ..., "sweep_method",
 "repeat_method", "n_modes", "aircraft_modes", "store_modes", "critical": [{"name", "mach",
@@ -38,6 +40,7 @@ import sys
 import time
 import numpy as np
 
+from jaxelastic.sweep.clearance import N_AIRCRAFT, N_MODES, N_STORE_MODES
 from jaxelastic.sweep.engine import DEFAULT_METHOD, METHODS
 from jaxelastic.system import InputError
 
@@ -66,11 +69,14 @@ def add_clearance_arguments(p: argparse.ArgumentParser) -> None:
                         f"(default {DEFAULT_METHOD})")
     p.add_argument("--critical", type=int, default=10, help="critical cases reported")
     p.add_argument("--chunk", type=int, help="configurations per chunk (default: by memory)")
-    p.add_argument("--modes", type=int, default=16, help="coupled modes in the flutter solution")
-    p.add_argument("--aircraft-modes", type=int, default=48,
-                   help="fictitious-mass aircraft modes of the coupled basis (step 1)")
-    p.add_argument("--store-modes", type=int, default=6,
-                   help="clamped modes per store of the coupled basis (step 2)")
+    p.add_argument("--modes", type=int, default=N_MODES,
+                   help=f"coupled modes in the flutter solution (default {N_MODES})")
+    p.add_argument("--aircraft-modes", type=int, default=N_AIRCRAFT,
+                   help="fictitious-mass aircraft modes of the coupled basis, step 1 "
+                        f"(default {N_AIRCRAFT})")
+    p.add_argument("--store-modes", type=int, default=N_STORE_MODES,
+                   help=f"clamped modes per store of the coupled basis, step 2 "
+                        f"(default {N_STORE_MODES})")
     p.add_argument("--json", action="store_true", help="print one JSON document")
 
 

@@ -30,8 +30,26 @@ def test_basis_fields_of_the_options_are_checked_by_name():
 
     Options(n_modes=32, n_aircraft=96, n_store_modes=12).check()
     for kw, field in ((dict(n_store_modes=0), "n_store_modes"), (dict(n_aircraft=2.5), "n_aircraft"),
-                      (dict(n_modes=49), "n_modes")):
+                      (dict(n_modes=97), "n_modes")):
         with pytest.raises(InputError, match=f"^{field}: "):
             Options(**kw).check()
     with pytest.raises(InputError, match="^n_store_modes: "):
         fighter_database((0.8,), n_store_modes=0)
+
+
+def test_damping_threshold_default_and_check():
+    """Step 4's damping flag: by default a damping within the onset rule's tolerance of
+    neutral (rounding on a store mode that moves no lifting surface) is not flagged."""
+    import numpy as np
+
+    from jaxelastic.flutter.crossing import DETECTION_TOL
+    from jaxelastic.sweep.clearance import Options, flag
+    from jaxelastic.system import InputError
+
+    assert Options().g_threshold == DETECTION_TOL
+    res = dict(margin=np.full((3, 1), 1.3), found=np.zeros((3, 1)), converged=np.ones((3, 1)),
+               unstable_start=np.zeros((3, 1)), g_envelope=np.array([[1.6e-15], [9e-7], [2e-6]]))
+    assert flag(res, 1.15, Options().g_threshold).tolist() == [False, False, True]
+    for bad in (-1e-3, float("nan")):
+        with pytest.raises(InputError, match="^g_threshold: "):
+            Options(g_threshold=bad).check()

@@ -128,7 +128,9 @@ def test_interpolated_modes_reproduce_fe_mass_matrix():
     Pm = np.where(oop[:, None], np.asarray(phi), 0.0)
     fe_mass = Pm.T @ np.asarray(wing.M) @ Pm
     np.testing.assert_allclose(strip_mass, fe_mass, rtol=0, atol=1e-12)
-    assert np.trace(fe_mass) >= 5.0  # 5 of the 6 modes are bending-torsion
+    # not vacuous: 5 of the 6 mass-normalised modes are pure bending-torsion (all their mass in
+    # these DOFs), one is in-plane (none); a ">= 5" on the trace failed on rounding (5 - 2e-15)
+    np.testing.assert_allclose(np.sort(np.diag(fe_mass)), [0, 1, 1, 1, 1, 1], rtol=0, atol=1e-10)
 
 
 def test_section_properties_rebuild_equals_builder():

@@ -112,20 +112,22 @@ def gradient_setup():
     return f, heavy, M_nolumped, dM, dK, bomb
 
 
-def richardson(fun, x, h):
-    """Central differences at h, h/2, h/4 extrapolated twice (error O(h^6)); returns the
-    estimate and the change of the last extrapolation step (its error indicator)."""
-    d = lambda h: (fun(x + h) - fun(x - h)) / (2 * h)  # noqa: E731
-    d1, d2, d3 = d(h), d(h / 2), d(h / 4)
-    r1, r2 = (4 * d2 - d1) / 3, (4 * d3 - d2) / 3
-    best = (16 * r2 - r1) / 15
-    return best, np.abs(best - r2)
+def fitted_slope(fun, x, h, n=41, degree=6):
+    """Slope at ``x`` of the least-squares polynomial of ``degree`` through ``fun`` at ``n``
+    points on ``[x - h, x + h]``. A derivative reference that averages rounding noise: the
+    coupled frequencies carry about 1e-8 rad/s of it (3e-10 relative, measured on the heavy
+    missile's first elastic mode: residual of this fit), which a three-point central difference
+    at step h/4 amplifies to about 1e-6 of the slope; the truncation error is O(h^6)."""
+    t = np.linspace(-h, h, n)
+    values = np.array([fun(x + ti) for ti in t])
+    return np.polynomial.polynomial.polyfit(t / h, values, degree)[1] / h
 
 
 def test_gradients_store_mass_and_pylon_stiffness(gradient_setup):
     """d omega / d theta for theta = (store mass scale, pylon spring scale) of the heavy
     missile, forward mode through clamped store modes (eigh rule), rigid extrapolation,
-    coupling and the coupled eigenproblem, equal Richardson central differences to 1e-6."""
+    coupling and the coupled eigenproblem, equal a least-squares polynomial slope
+    (:func:`fitted_slope`) to 1e-6."""
     f, heavy, M0, dM, dK, bomb = gradient_setup
     ac = aircraft_modes(f.K, f.M, f.stations, None, N_A, rigid=jnp.asarray(f.rigid))
     bomb_modes = clamped_modes(bomb)
@@ -141,7 +143,7 @@ def test_gradients_store_mass_and_pylon_stiffness(gradient_setup):
     # steps: the store mass moves the closest pair (1.9 %) faster than the pylon springs do
     for p, h in ((0, 0.01), (1, 0.05)):
         e = np.eye(2)[p]
-        fd, _ = richardson(lambda t: np.array(jitted(jnp.ones(2) + (t - 1.0) * e)), 1.0, h)
+        fd = fitted_slope(lambda t: np.array(jitted(jnp.ones(2) + (t - 1.0) * e)), 1.0, h)
         assert np.all(np.abs(jac[:, p] - fd) <= 1e-6 * np.abs(fd) + 1e-9 * scale), (p, jac, fd)
         assert np.max(np.abs(jac[:, p]) / scale) > 1e-3  # the parameter matters
 

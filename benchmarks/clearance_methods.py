@@ -1,8 +1,9 @@
 """Clearance: the flutter method of the sweep (step 3) and of the repeat (step 6) compared.
 
 Built-in fighter, default catalog, doublet-lattice GAFs at Mach 0.8 and 0.9 (matched points),
-16 coupled modes of 48 aircraft and 6 store modes, 24 points per path, 8 aerodynamic states
-(the default job's settings before the mode-count study, the basis of the recorded figures), on N
+24 points per path, 8 aerodynamic states, by default 16 coupled modes of 48 aircraft and 6 store
+modes (the default job's basis before the mode-count study, that of the first recorded figures;
+``--basis 32:96:12``, the job's default now, writes its own RESULTS.md section), on N
 configurations spread evenly over the catalog's enumeration order. For each method of
 :data:`jaxelastic.sweep.engine.METHODS` ("state-space": roots of one minimum-state fit per
 Mach; "g", "pk": the tabulated GAF, point by point on the matched path), in this process:
@@ -26,7 +27,7 @@ does not take part in the choice of the default.
 
 Run:  python benchmarks/clearance_methods.py [--configs 32] [--chunk 8] [--repeats 1]
       [--cases 2] [--tol 0.005] [--methods state-space,state-space/uniform,g,pk]
-      [--save FILE.npz] [--write] [--small]
+      [--basis 16:48:6] [--save FILE.npz] [--write] [--small]
 """
 
 from __future__ import annotations
@@ -48,7 +49,11 @@ from jaxelastic.sweep.clearance import (Options, fighter_database, flag,  # noqa
 from jaxelastic.sweep.engine import METHODS, STATE_SPACE, sweep_model  # noqa: E402
 from jaxelastic.sweep.run import compute_chunk, padded_chunks  # noqa: E402
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from clearance_mode_count import parse_basis  # noqa: E402
 
+
+RECORDED_BASIS = "16:48:6"
 UNIFORM = STATE_SPACE + "/uniform"  # the state-space method with uniformly weighted fits
 VARIANTS = {m: (m, "physical") for m in METHODS} | {UNIFORM: (STATE_SPACE, "uniform")}
 
@@ -74,6 +79,9 @@ def main() -> None:
     ap.add_argument("--tol", type=float, default=0.005, help="agreement on confirmed onsets")
     ap.add_argument("--methods", default=",".join(VARIANTS),
                     help=f"comma-separated subset of {', '.join(VARIANTS)}")
+    ap.add_argument("--basis", default=RECORDED_BASIS,
+                    help="n_modes:n_aircraft:n_store_modes of the coupled basis (default "
+                         f"{RECORDED_BASIS}, the basis of the first recorded figures)")
     ap.add_argument("--save", help="write every variant's step-3 results to this .npz")
     ap.add_argument("--write", action="store_true", help="record in benchmarks/RESULTS.md")
     ap.add_argument("--small", action="store_true",
@@ -83,11 +91,15 @@ def main() -> None:
     bad = [v for v in variants if v not in VARIANTS]
     if bad or not variants:
         ap.error(f"--methods: expected some of {', '.join(VARIANTS)}, got {a.methods!r}")
+    try:
+        n_modes, n_aircraft, n_store_modes = parse_basis(a.basis)
+    except ValueError as e:
+        ap.error(str(e).replace("--bases", "--basis"))
     if a.small:
         opt = Options(n_points=8, n_modes=8, n_aircraft=48, n_store_modes=6, n_states=4)
         a.configs, a.chunk, a.repeats, a.cases = 4, 4, 1, 1
-    else:  # the basis of the recorded figures (16 : 48 : 6, the default until the mode-count study)
-        opt = Options(n_modes=16, n_aircraft=48, n_store_modes=6)
+    else:
+        opt = Options(n_modes=n_modes, n_aircraft=n_aircraft, n_store_modes=n_store_modes)
     db = fighter_database(opt.machs, n_aircraft=opt.n_aircraft, n_store_modes=opt.n_store_modes)
     conds = opt.conditions()
     pick = np.unique(np.linspace(0, len(db.configs) - 1, a.configs).round().astype(int))
@@ -165,11 +177,13 @@ def main() -> None:
     lines = [
         f"Command: `python benchmarks/clearance_methods.py --configs {a.configs} --chunk "
         f"{a.chunk} --repeats {a.repeats} --cases {a.cases} --tol {a.tol:g} --methods "
-        f"{','.join(variants)}" + (" --small" if a.small else "") + " --write`",
+        f"{','.join(variants)}" + (" --small" if a.small else "")
+        + ("" if a.basis == RECORDED_BASIS else f" --basis {a.basis}") + " --write`",
         "",
         f"{n} configurations (every {len(db.configs) // max(n - 1, 1)}th of the "
         f"{len(db.configs)} in enumeration order) x Mach {', '.join(f'{m:g}' for m in opt.machs)} "
-        f"matched points, {opt.n_points} points per path, {opt.n_modes} coupled modes, "
+        f"matched points, {opt.n_points} points per path, {opt.n_modes} coupled modes "
+        f"(of {opt.n_aircraft} aircraft and {opt.n_store_modes} store modes), "
         f"{opt.n_states} aerodynamic states (state-space; fits physically weighted, "
         f"`{UNIFORM}`: uniformly weighted), chunks of {a.chunk}; one process, "
         f"methods interleaved chunk by chunk, {a.repeats} pass(es), fastest kept.",
@@ -218,7 +232,8 @@ def main() -> None:
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
         from results_file import write_section
 
-        write_section("Clearance: method per step (benchmarks/clearance_methods.py)", body)
+        title = "Clearance: method per step (benchmarks/clearance_methods.py)"
+        write_section(title + ("" if a.basis == RECORDED_BASIS else f", basis {a.basis}"), body)
 
 
 if __name__ == "__main__":

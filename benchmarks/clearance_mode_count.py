@@ -12,19 +12,26 @@ has built the basis's GAF tables (disk cache), and compares the report folders
   misses them), with their margins at both bases;
 * margins: the difference ``m_screen - m_ref`` of every (configuration, condition) with a
   confirmed onset at both bases (largest, smallest, median);
+* the least-stable damping: at every grid point of a path the largest damping of its judged
+  roots (``sweep.h5``'s ``g_curve``), and per path the largest ``|g_screen - g_ref|`` of it
+  over the points up to the required margin (1.15 V_ref) where both bases judge a root: the
+  measure of the accuracy item (0.005; beyond the margin a branch is already unstable),
+  free of the ill-conditioning of a shallow crossing's margin, which a small change of damping
+  moves far (seed 000, Table 2); with the largest margin change and that path's damping change;
 * the screening margin that makes the screen safe on this catalog: ``T*`` = the largest
   screening-basis margin (lowest over conditions) of a reference-flagged configuration the
   screen does not flag, so ``margin < T`` with any ``T > T*`` at the screening basis catches
   every reference failure; and how many configurations that threshold flags (the step-6 or
   converged-basis re-run's work).
 
-Run:  python benchmarks/clearance_mode_count.py [--bases 16:48:6 24:72:9 32:96:12]
-          [--limit N] [--out DIR] [--reuse] [--write]
+Run:  python benchmarks/clearance_mode_count.py [--bases 16:48:6 24:72:9 32:96:12 40:120:15 48:144:18]
+          [--limit N] [--g-struct G] [--out DIR] [--reuse] [--write]
       python benchmarks/clearance_mode_count.py --small [--out DIR]
       python benchmarks/clearance_mode_count.py --compare DIR1 DIR2 ... [--write]
           (report folders of earlier runs, the last the reference)
 
-Each full-mode job is the whole default job (4 to 25 minutes on the shared 2-core machine).
+Each full-mode job is the whole default job at its basis (1.3 to 10 minutes for 16 to 48
+coupled modes on the 2-core machine unloaded; the default bases take about 27 minutes).
 ``--limit N`` passes ``--limit N`` to every job (the first N configurations). ``--small`` runs
 the same code path (GAF process, timed job, comparison) end to end at small bases
 (``6:18:3 8:24:4``: the GAF process of each takes about 15 s from an empty cache), on the first
@@ -50,8 +57,13 @@ from typing import Sequence
 
 import numpy as np
 
+from jaxelastic.flutter.result import G_REAL
+from jaxelastic.sweep.clearance import Options
+from jaxelastic.sweep.envelope import speed_grid
+
+DAMPING_TOL = 0.005   # the accuracy item's tolerance on g (docs/clearance-accuracy.md)
 TITLE = "Clearance: mode count of the coupled basis (benchmarks/clearance_mode_count.py)"
-DEFAULT_BASES = ("16:48:6", "24:72:9", "32:96:12")
+DEFAULT_BASES = ("16:48:6", "24:72:9", "32:96:12", "40:120:15", "48:144:18")
 SMALL_BASES = ("6:18:3", "8:24:4")
 SMALL_LIMIT = 16
 # one condition and no store-aerodynamics repeat: each costs every job its own compilations
@@ -96,7 +108,25 @@ def read_summary(folder: str) -> dict:
         flagged[a] = r["flagged"] == "1"
     with open(os.path.join(folder, "summary.json")) as f:
         doc = json.load(f)
-    return dict(out, names=np.array(names), conditions=conds, flagged=flagged, doc=doc)
+    return dict(out, names=np.array(names), conditions=conds, flagged=flagged, doc=doc,
+                g_least=least_stable(folder, names))
+
+
+def least_stable(folder: str, names: Sequence[str]) -> np.ndarray | None:
+    """The largest damping of the judged roots at every grid point, ``(n, c, n_points)`` in
+    the order of ``names`` (NaN where no root is judged), from the folder's ``sweep.h5``;
+    None without one."""
+    path = os.path.join(folder, "sweep.h5")
+    if not os.path.exists(path):
+        return None
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        stored = [n.decode() if isinstance(n, bytes) else str(n) for n in f["name"][:]]
+        g = f["g_curve"][:]
+    g = np.where(g <= -G_REAL, -np.inf, g).max(axis=-1)
+    row = {n: j for j, n in enumerate(stored)}
+    return np.where(np.isfinite(g), g, np.nan)[[row[n] for n in names]]
 
 
 def compare(screen: dict, ref: dict, required: float = 1.15) -> dict:
@@ -112,7 +142,12 @@ def compare(screen: dict, ref: dict, required: float = 1.15) -> dict:
     of: a confirmed onset below ``required``, unstable at start, an unconfirmed onset, damping
     in the envelope); ``missed_onsets``, ``t_star_onsets``: the same for the first reason only
     (real flutter below the margin at the reference), ``cleared_at_screen`` of them with no
-    onset below the path's end (margin 1.3) at the screen.
+    onset below the path's end (margin 1.3) at the screen; ``damping`` (None unless both
+    folders hold ``sweep.h5``): the per-path largest ``|g_screen - g_ref|`` of the least-stable
+    damping up to ``required`` V_ref, its ``median``, ``p99`` and ``max``, the number of paths ``above``
+    :data:`DAMPING_TOL` of ``paths``, and ``worst_margin``: (name, condition, screen margin,
+    reference margin, that path's damping change) of the largest margin change among onsets
+    both confirmed.
     """
     if list(screen["names"]) != list(ref["names"]) or screen["conditions"] != ref["conditions"]:
         raise ValueError("compare: the two report folders hold other configurations or "
@@ -138,7 +173,21 @@ def compare(screen: dict, ref: dict, required: float = 1.15) -> dict:
         stats.update(max=float(d.max()), min=float(d.min()), median=float(np.median(d)),
                      mean_abs=float(np.mean(np.abs(d))))
     found_diff = int(((screen["found"] > 0) != (ref["found"] > 0)).sum())
-    return dict(both=int((fs & fr).sum()), screen_only=int((fs & ~fr).sum()),
+    damping = None
+    if screen.get("g_least") is not None and ref.get("g_least") is not None:
+        dg = np.abs(screen["g_least"] - ref["g_least"])
+        # the job's grid (its default top, as many points as stored): the points up to the margin
+        judged = speed_grid(1.0, Options.top, dg.shape[-1]) <= required * (1 + 1e-12)
+        per_path = np.where(np.isnan(dg) | ~judged, 0.0, dg).max(axis=-1)     # (n, c)
+        dm = np.where(conf, np.abs(screen["margin"] - ref["margin"]), -1.0)
+        j, c = np.unravel_index(np.argmax(dm), dm.shape)
+        damping = dict(median=float(np.median(per_path)),
+                       p99=float(np.quantile(per_path, 0.99)), max=float(per_path.max()),
+                       above=int((per_path > DAMPING_TOL).sum()), paths=int(per_path.size),
+                       worst_margin=(str(ref["names"][j]), ref["conditions"][c],
+                                     float(screen["margin"][j, c]), float(ref["margin"][j, c]),
+                                     float(per_path[j, c])) if dm.max() >= 0 else None)
+    return dict(damping=damping, both=int((fs & fr).sum()), screen_only=int((fs & ~fr).sum()),
                 missed=[(str(screen["names"][j]), float(ms[j]), float(mr[j])) for j in missed],
                 reasons=reasons,
                 missed_onsets=[(str(screen["names"][j]), float(ms[j]), float(mr[j]))
@@ -242,6 +291,20 @@ def markdown(folders: Sequence[str], costs: Sequence[dict | None], command: str,
                      + " / ".join(str(v) for v in c["reasons"].values())
                      + f" | {c['cleared_at_screen']} | {c['t_star']:.4f} / "
                      f"{c['t_star_onsets']:.4f} | {c['n_at_t_star']} |")
+    if any(c["damping"] for c in cmps[:-1]):
+        lines += ["", "| basis | least-stable damping, per path max over the points up to "
+                  "the margin of \\|g - g_ref\\|: median / 99th percentile / max | paths above "
+                  f"{DAMPING_TOL:g} | largest margin change (onsets both confirmed): "
+                  "configuration, condition, margin / reference, that path's damping change |",
+                  "|---|---|---|---|"]
+        for r, c in zip(runs[:-1], cmps[:-1]):
+            d = c["damping"]
+            if not d:
+                continue
+            w = d["worst_margin"]
+            worst = (f"{w[0]}, {w[1]}, {w[2]:.4f} / {w[3]:.4f}, {w[4]:.1e}" if w else "-")
+            lines.append(f"| {r['doc']['n_modes']} | {d['median']:.1e} / {d['p99']:.1e} / "
+                         f"{d['max']:.1e} | {d['above']} of {d['paths']} | {worst} |")
     for r, c in zip(runs[:-1], cmps[:-1]):
         if c["missed_onsets"]:
             worst = sorted(c["missed_onsets"], key=lambda x: -x[1])[:8]
@@ -265,6 +328,9 @@ def main(argv: Sequence[str] | None = None) -> str:
                                   "a new temporary folder with --small)")
     ap.add_argument("--reuse", action="store_true",
                     help="keep a basis's finished report folder (and its time.txt)")
+    ap.add_argument("--g-struct", type=float,
+                    help="structural damping passed to every job (default: the job's, 0); "
+                         "--write records a run with damping in a section of its own")
     ap.add_argument("--compare", nargs="+", help="compare these report folders only")
     ap.add_argument("--write", action="store_true", help="record in benchmarks/RESULTS.md")
     ap.add_argument("--small", action="store_true",
@@ -288,7 +354,8 @@ def main(argv: Sequence[str] | None = None) -> str:
         except ValueError as e:
             ap.error(str(e))
         limit = a.limit if a.limit is not None else SMALL_LIMIT if a.small else None
-        extra = (["--limit", str(limit)] if limit else []) + (list(SMALL_EXTRA) if a.small else [])
+        extra = ((["--limit", str(limit)] if limit else []) + (list(SMALL_EXTRA) if a.small else [])
+                 + (["--g-struct", repr(a.g_struct)] if a.g_struct is not None else []))
         out = a.out or (tempfile.mkdtemp(prefix="clearance-mode-count-small-") if a.small
                         else "clearance-mode-count")
         folders, costs = [], []
@@ -302,14 +369,16 @@ def main(argv: Sequence[str] | None = None) -> str:
             folders.append(folder)
             print(f"basis {b}: {costs[-1]}", flush=True)
         command = ("python benchmarks/clearance_mode_count.py" + (" --small" if a.small else "")
-                   + " --bases " + " ".join(names) + (f" --limit {limit}" if limit else ""))
+                   + " --bases " + " ".join(names) + (f" --limit {limit}" if limit else "")
+                   + (f" --g-struct {a.g_struct!r}" if a.g_struct is not None else ""))
     body = markdown(folders, costs, command, "" if a.compare else " ".join(load))
     print(body)
     if a.write:
         sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
         from results_file import write_section
 
-        write_section(TITLE, body)
+        g = read_summary(folders[-1])["doc"].get("g_struct", 0.0)
+        write_section(TITLE + (f", structural damping g = {g:g}" if g else ""), body)
     return body
 
 

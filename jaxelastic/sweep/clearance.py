@@ -183,7 +183,10 @@ class Options:
             raise InputError(f"g_threshold: expected a damping >= 0, got {self.g_threshold!r}")
         if int(self.n_critical) != self.n_critical or self.n_critical < 1:
             raise InputError(f"n_critical: expected a positive integer, got {self.n_critical!r}")
-        name = {**BASIS_FIELDS, **(labels or {})}
+        name = {**BASIS_FIELDS, "g_struct": "g_struct", **(labels or {})}
+        if not (np.isfinite(self.g_struct) and 0 <= self.g_struct < 1):
+            raise InputError(f"{name['g_struct']}: expected a structural damping 0 <= g < 1, "
+                             f"got {self.g_struct!r}")
         for f in BASIS_FIELDS:
             _positive(name[f], getattr(self, f))
         if self.n_modes > self.n_aircraft:

@@ -22,6 +22,9 @@ against the direct path; ``--modes 16 --aircraft-modes 48 --store-modes 6`` (the
 before the mode-count study) is faster and misses real onsets (docs/clearance.md, "Mode
 count").
 
+``--g-struct G`` gives every coupled mode the hysteretic structural damping ``G`` (default 0,
+none; docs/clearance.md, "Mode count", for what it changes).
+
 ``--json`` prints ``{"configurations": N, "mach": [...], "elapsed_s": ..., "sweep_method",
 "repeat_method", "n_modes", "aircraft_modes", "store_modes", "critical": [{"name", "mach",
 "speed", "frequency_hz", "margin", "status"}, ...]}``; ``status`` is one of :data:`jaxelastic.sweep.clearance.STATUSES` ("unstable at start":
@@ -77,6 +80,8 @@ def add_clearance_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--store-modes", type=int, default=N_STORE_MODES,
                    help=f"clamped modes per store of the coupled basis, step 2 "
                         f"(default {N_STORE_MODES})")
+    p.add_argument("--g-struct", type=float, default=0.0,
+                   help="hysteretic structural damping g of every coupled mode (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON document")
 
 
@@ -107,9 +112,10 @@ def run_clearance(args: argparse.Namespace) -> int:
                          margin=args.margin, store_aero=args.store_aero,
                          sweep_method=args.sweep_method, repeat_method=args.repeat_method,
                          n_critical=args.critical, chunk_size=args.chunk, n_modes=args.modes,
-                         n_aircraft=args.aircraft_modes, n_store_modes=args.store_modes)
+                         n_aircraft=args.aircraft_modes, n_store_modes=args.store_modes,
+                         g_struct=args.g_struct)
     options.check({"n_modes": "--modes", "n_aircraft": "--aircraft-modes",
-                   "n_store_modes": "--store-modes"})
+                   "n_store_modes": "--store-modes", "g_struct": "--g-struct"})
     conds = options.conditions()
     out = args.out or time.strftime("clearance-%Y%m%d-%H%M%S")
     if args.resume and not os.path.isdir(out):
@@ -232,6 +238,7 @@ def _write_report(out, results, conds, labels, flagged, doc, options, db, critic
                            + [int(results["unstable_start"][i, c]), st[i, c], int(flagged[i])])
     summary = dict(doc, conditions=labels, aerodynamics=db.source, catalog=db.catalog.source,
                    margin_required=options.margin, g_threshold=options.g_threshold,
+                   g_struct=options.g_struct,
                    flagged=[str(n) for n in results["name"][flagged]],
                    unstable_at_start=[str(n) for n in results["name"][
                        np.any(results["unstable_start"] > 0, axis=1)]])

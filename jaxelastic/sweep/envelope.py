@@ -99,9 +99,11 @@ class Condition:
         return f"M{self.mach:g} h={self.altitude:g}m"
 
 
-def _eas_grid(v_ref: float, top: float, n_points: int) -> np.ndarray:
-    """Equivalent airspeeds from 0.3 V_ref to ``top`` V_ref with ``V_ref`` itself a node, so
-    the damping inside the envelope is read at its boundary."""
+def speed_grid(v_ref: float, top: float, n_points: int) -> np.ndarray:
+    """The speeds of a path's grid, ``(n_points,)``: from 0.3 V_ref to ``top`` V_ref with
+    ``V_ref`` itself a node, so the damping inside the envelope is read at its boundary
+    (equivalent airspeeds on a matched-point path, true airspeeds at fixed density: either way
+    ``speed_grid(1, top, n_points)`` are the grid points' margins ``V_EAS / V_ref``)."""
     n_in = max(2, int(round(n_points * 0.7 / (top - 0.3))))
     inside = np.linspace(0.3, 1.0, n_in)
     beyond = np.linspace(1.0, top, max(2, n_points - n_in + 1))[1:]
@@ -132,7 +134,7 @@ def condition(kind: str, mach: float, envelope: Envelope = FIGHTER_ENVELOPE,
         if altitude is not None:
             raise InputError("altitude: a matched-point condition sweeps altitude; omit it")
         v_ref = envelope.dive_eas_at_mach(mach)
-        eas = _eas_grid(v_ref, top, n_points)
+        eas = speed_grid(v_ref, top, n_points)
         rho = _density_at_eas(mach, eas)
         return Condition(kind, float(mach), float("nan"), rho, v_ref, 0.0)
     h = 0.0 if altitude is None else float(isa.check_altitude(altitude))
@@ -140,7 +142,7 @@ def condition(kind: str, mach: float, envelope: Envelope = FIGHTER_ENVELOPE,
         raise InputError(f"altitude: {h:g} m is above the ceiling {envelope.ceiling:g} m")
     rho = float(isa.density(h))
     v_ref_tas = envelope.dive_speed(h)
-    V = _eas_grid(v_ref_tas, top, n_points)
+    V = speed_grid(v_ref_tas, top, n_points)
     return Condition(kind, float(mach), h, V, v_ref_tas * np.sqrt(rho / isa.RHO0), rho)
 
 

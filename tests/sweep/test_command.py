@@ -17,6 +17,8 @@ from jaxelastic.cli import main
     (["--aircraft-modes", "-3"], "--aircraft-modes"),
     (["--store-modes", "0"], "--store-modes"),
     (["--modes", "32", "--aircraft-modes", "24"], "--modes"),
+    (["--g-struct", "-0.01"], "--g-struct"),
+    (["--g-struct", "nan"], "--g-struct"),
 ])
 def test_bad_arguments_exit_2_naming_the_field(argv, field, capsys):
     assert main(["clearance"] + argv) == 2
@@ -35,6 +37,8 @@ def test_basis_fields_of_the_options_are_checked_by_name():
             Options(**kw).check()
     with pytest.raises(InputError, match="^n_store_modes: "):
         fighter_database((0.8,), n_store_modes=0)
+    with pytest.raises(InputError, match="^g_struct: "):
+        Options(g_struct=1.0).check()
 
 
 def test_damping_threshold_default_and_check():

@@ -7,6 +7,7 @@ import os
 import re
 import sys
 
+import numpy as np
 import pytest
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "benchmarks"))
@@ -132,3 +133,39 @@ def test_exit_1_is_a_complete_job_only_when_a_critical_onset_did_not_converge():
                                                    {"converged": False}]}))
     assert not mc.unconverged(json.dumps({"critical": [{"converged": True}]}))
     assert not mc.unconverged("Traceback (most recent call last):\n")
+
+
+def write_sweep(folder, names, g_curve):
+    import h5py
+
+    with h5py.File(os.path.join(folder, "sweep.h5"), "w") as f:
+        f["name"] = np.array(names, dtype="S")
+        f["g_curve"] = np.asarray(g_curve, float)
+
+
+def test_least_stable_damping_is_compared_per_path(two_bases):
+    """The per-path largest change of the least-stable damping (the largest judged root's g at
+    each point; -G_REAL marks a root not judged) up to the required margin, with the largest
+    margin change's path. Three grid points: margins 0.3, 1.0 and 1.3 (beyond 1.15)."""
+    from jaxelastic.flutter.result import G_REAL
+
+    names = ["a", "b", "c", "d", "e"]
+    g = np.full((5, 2, 3, 2), -0.01)            # (configuration, condition, point, root)
+    g_ref = g.copy()
+    g_ref[1, 0, 1, 1] = -0.004                  # b at M0.8: least-stable -0.004 vs -0.01
+    g_ref[0, 0, 2, 0] = 0.5                     # a at M0.8: beyond the margin, not compared
+    g[2, 1, 1, 0] = -G_REAL                     # c at M0.9: a root not judged at the screen
+    g_ref[3, 1, :, :] = -G_REAL                 # d at M0.9: nothing judged at the reference
+    g[4, 0, 0, 1] = 0.02                        # e at M0.8: 0.03 above the reference's root
+    # the screen's folders are read in the order of their summary; the store's is its own
+    write_sweep(two_bases[0], names[::-1], g[::-1])
+    write_sweep(two_bases[1], names, g_ref)
+    s, r = (mc.read_summary(f) for f in two_bases)
+    assert np.isnan(r["g_least"][3, 1]).all() and s["g_least"][4, 0, 0] == 0.02
+    d = mc.compare(s, r)["damping"]
+    assert d["max"] == pytest.approx(0.03) and d["above"] == 2 and d["paths"] == 10
+    assert d["median"] == pytest.approx(0.0)
+    # c at M0.9 moves most in margin (1.25 against 1.10), its damping not at all
+    assert d["worst_margin"] == ("c", "M0.90", 1.25, 1.10, 0.0)
+    md = mc.markdown(two_bases, [None, None], "cmd")
+    assert "| 16 | 0.0e+00 / " in md and "| 2 of 10 | c, M0.90, 1.2500 / 1.1000, 0.0e+00 |" in md

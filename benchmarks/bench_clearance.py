@@ -59,7 +59,7 @@ SPEED_RTOL = 1e-8   # confirmed onsets, engine vs loop (b)
 ONSET_RTOL = 1e-6   # unconfirmed (bisected) onsets
 ASSEMBLY_RTOL = 1e-14  # direct FE assembly vs physical_matrices (sums in another order)
 SMALL = dict(options=Options(machs=(0.8,), n_points=8, n_modes=8, n_aircraft=48,
-                             n_store_modes=6, n_states=4),
+                             n_store_modes=6, n_states=4, g_struct=0.0),
              rfa_iterations=50, sizes=[16], loop=2, direct=1, repeats=1, chunk=8,
              first="S1=-,S2=-,S3=-,S4=heavy_missile")  # flutters (docs/clearance.md)
 
@@ -318,9 +318,10 @@ def main() -> None:
 
 def measure(a: argparse.Namespace) -> dict:
     small = SMALL if a.small else None
-    # full runs at the basis of the recorded figures (16 : 48 : 6, the default until the
-    # mode-count study, docs/clearance.md)
-    opt = small["options"] if small else Options(n_modes=16, n_aircraft=48, n_store_modes=6)
+    # full runs at the basis of the recorded figures (16 : 48 : 6 without structural damping,
+    # the defaults until the mode-count study, docs/clearance.md)
+    opt = small["options"] if small else Options(n_modes=16, n_aircraft=48, n_store_modes=6,
+                                                  g_struct=0.0)
     rfa_iterations = small["rfa_iterations"] if small else 1000
     argv = " ".join(sys.argv[1:])
     res: dict = dict(command=f"python benchmarks/bench_clearance.py {argv}".strip(),

@@ -52,8 +52,9 @@ def main() -> None:
     ap.add_argument("--k-max", type=float, nargs="+", default=[0.2, 0.5])
     ap.add_argument("--write", action="store_true", help="record in benchmarks/RESULTS.md")
     a = ap.parse_args()
-    # the basis of the recorded figures (16 : 48 : 6, the default until the mode-count study)
-    opt = Options(n_modes=16, n_aircraft=48, n_store_modes=6)
+    # the basis of the recorded figures (16 : 48 : 6 without structural damping, the defaults
+    # until the mode-count study)
+    opt = Options(n_modes=16, n_aircraft=48, n_store_modes=6, g_struct=0.0)
     db = fighter_database(opt.machs, n_aircraft=opt.n_aircraft, n_store_modes=opt.n_store_modes)
     conds = opt.conditions()
     models = {w: sweep_model(db.aircraft, db.store_catalog, db.k, [db.Q[c.mach] for c in conds],

@@ -96,10 +96,12 @@ def main() -> None:
     except ValueError as e:
         ap.error(str(e).replace("--bases", "--basis"))
     if a.small:
-        opt = Options(n_points=8, n_modes=8, n_aircraft=48, n_store_modes=6, n_states=4)
+        opt = Options(n_points=8, n_modes=8, n_aircraft=48, n_store_modes=6, n_states=4,
+                      g_struct=0.0)
         a.configs, a.chunk, a.repeats, a.cases = 4, 4, 1, 1
     else:
-        opt = Options(n_modes=n_modes, n_aircraft=n_aircraft, n_store_modes=n_store_modes)
+        opt = Options(n_modes=n_modes, n_aircraft=n_aircraft, n_store_modes=n_store_modes,
+                      g_struct=0.0)
     db = fighter_database(opt.machs, n_aircraft=opt.n_aircraft, n_store_modes=opt.n_store_modes)
     conds = opt.conditions()
     pick = np.unique(np.linspace(0, len(db.configs) - 1, a.configs).round().astype(int))

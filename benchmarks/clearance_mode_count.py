@@ -329,7 +329,7 @@ def main(argv: Sequence[str] | None = None) -> str:
     ap.add_argument("--reuse", action="store_true",
                     help="keep a basis's finished report folder (and its time.txt)")
     ap.add_argument("--g-struct", type=float,
-                    help="structural damping passed to every job (default: the job's, 0); "
+                    help="structural damping passed to every job (default: the job's, 0.02); "
                          "--write records a run with damping in a section of its own")
     ap.add_argument("--compare", nargs="+", help="compare these report folders only")
     ap.add_argument("--write", action="store_true", help="record in benchmarks/RESULTS.md")
@@ -378,7 +378,8 @@ def main(argv: Sequence[str] | None = None) -> str:
         from results_file import write_section
 
         g = read_summary(folders[-1])["doc"].get("g_struct", 0.0)
-        write_section(TITLE + (f", structural damping g = {g:g}" if g else ""), body)
+        write_section(TITLE + (f", structural damping g = {g:g}" if g else ", no structural damping"),
+                      body)
     return body
 
 

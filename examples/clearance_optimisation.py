@@ -202,12 +202,13 @@ def main() -> None:
     command = "python examples/clearance_optimisation.py " + " ".join(sys.argv[1:])
     if a.small:
         opt = Options(machs=(0.9,), n_points=8, n_modes=8, n_aircraft=48, n_store_modes=6,
-                      n_states=4)
+                      n_states=4, g_struct=0.0)
         a.initial, a.add, a.capacity, a.rounds, a.outer, a.inner = 2, 2, 4, 3, 2, 3
     else:
-        # The basis the design below was found and verified at (16 : 48 : 6, the sweep's
-        # default until the mode-count study; docs/clearance-optimisation.md).
-        opt = Options(n_modes=16, n_aircraft=48, n_store_modes=6)
+        # The basis the design below was found and verified at (16 : 48 : 6 without structural
+        # damping, the sweep's defaults until the mode-count study;
+        # docs/clearance-optimisation.md).
+        opt = Options(n_modes=16, n_aircraft=48, n_store_modes=6, g_struct=0.0)
     design_text = a.design or (SMALL_DESIGN if a.small else FULL_DESIGN)
     out = a.out or tempfile.mkdtemp(prefix="clearance-opt-")
     os.makedirs(out, exist_ok=True)

@@ -52,10 +52,15 @@ from jaxelastic.system import InputError
 DEFAULT_MACHS = (0.8, 0.9)
 # The default coupled basis: 32 coupled modes of 96 fictitious-mass aircraft modes and 12
 # clamped modes per store, the basis the accuracy study verified against the direct path on
-# every branch (docs/clearance-accuracy.md). In the mode-count study (docs/clearance.md, "Mode
-# count") 24 : 72 : 9 moves its confirmed margins by a median -0.0017, while 16 : 48 : 6, the
-# earlier default, misses 41 of its 461 configurations with a confirmed onset below 1.15 V_D.
+# every branch (docs/clearance-accuracy.md). With G_STRUCT its flags agree with 48 : 144 : 18
+# to 0.013 in margin at the 1.15 line (279 against 284 flagged) and its damping is within
+# 0.005 on all but 15 of 3,584 paths (docs/clearance.md, "Mode count and structural damping").
 N_MODES, N_AIRCRAFT, N_STORE_MODES = 32, 96, 12
+# Hysteretic structural damping of every coupled mode: seed 001's g = 0.02 ("reduced to a
+# minimum of 0.02" over the service life). Without it the nearly undamped tank modes (store
+# aerodynamics neglected) cross g = 0 so shallowly that their margins do not converge in mode
+# count (docs/clearance.md, "Mode count and structural damping").
+G_STRUCT = 0.02
 STORE_AERO = ("increments", "none")
 
 
@@ -141,9 +146,10 @@ class Options:
     ``g_threshold`` (step 4's damping flag) defaults to the onset rule's ``DETECTION_TOL``
     (1e-6): a root within it of neutral is neutral to the screen. At 0 the flag rested on
     the sign of rounding: store modes that move no lifting surface (store aerodynamics
-    neglected) have ``|g| ~ 1e-15``; in the default job 194 configurations have their largest
-    damping in the envelope in (0, 1e-6], and at 0 the flag would add 147 of them for nothing
-    else (docs/clearance.md, "Mode count").
+    neglected) have ``|g| ~ 1e-15`` without structural damping: in the default job at
+    ``g_struct = 0`` 194 configurations have their largest damping in the envelope in (0, 1e-6],
+    and at 0 the flag would add 147 of them for nothing else (docs/clearance.md, "Mode count
+    and structural damping").
     """
 
     machs: tuple = DEFAULT_MACHS
@@ -159,7 +165,7 @@ class Options:
     n_store_modes: int = N_STORE_MODES
     n_states: int = 8
     f_min: float = 1.0
-    g_struct: float = 0.0
+    g_struct: float = G_STRUCT
     store_aero: str = "increments"
     sweep_method: str = DEFAULT_METHOD
     repeat_method: str = DEFAULT_METHOD

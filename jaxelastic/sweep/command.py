@@ -18,12 +18,12 @@ a store written with another.
 
 ``--modes`` coupled modes (default 32) are taken from ``--aircraft-modes`` fictitious-mass
 aircraft modes (96) and ``--store-modes`` clamped modes per store (12), the basis verified
-against the direct path; ``--modes 16 --aircraft-modes 48 --store-modes 6`` (the default
-before the mode-count study) is faster and misses real onsets (docs/clearance.md, "Mode
-count").
+against the direct path and converged in mode count with the default structural damping
+(docs/clearance.md, "Mode count and structural damping").
 
-``--g-struct G`` gives every coupled mode the hysteretic structural damping ``G`` (default 0,
-none; docs/clearance.md, "Mode count", for what it changes).
+``--g-struct G`` gives every coupled mode the hysteretic structural damping ``G`` (default
+0.02, seed 001's; ``--g-struct 0`` for none: docs/clearance.md, "Mode count and structural
+damping", for what that changes).
 
 ``--json`` prints ``{"configurations": N, "mach": [...], "elapsed_s": ..., "sweep_method",
 "repeat_method", "n_modes", "aircraft_modes", "store_modes", "critical": [{"name", "mach",
@@ -43,7 +43,7 @@ import sys
 import time
 import numpy as np
 
-from jaxelastic.sweep.clearance import N_AIRCRAFT, N_MODES, N_STORE_MODES
+from jaxelastic.sweep.clearance import G_STRUCT, N_AIRCRAFT, N_MODES, N_STORE_MODES
 from jaxelastic.sweep.engine import DEFAULT_METHOD, METHODS
 from jaxelastic.system import InputError
 
@@ -80,8 +80,9 @@ def add_clearance_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--store-modes", type=int, default=N_STORE_MODES,
                    help=f"clamped modes per store of the coupled basis, step 2 "
                         f"(default {N_STORE_MODES})")
-    p.add_argument("--g-struct", type=float, default=0.0,
-                   help="hysteretic structural damping g of every coupled mode (default 0)")
+    p.add_argument("--g-struct", type=float, default=G_STRUCT,
+                   help="hysteretic structural damping g of every coupled mode "
+                        f"(default {G_STRUCT:g})")
     p.add_argument("--json", action="store_true", help="print one JSON document")
 
 

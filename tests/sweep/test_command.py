@@ -39,6 +39,7 @@ def test_basis_fields_of_the_options_are_checked_by_name():
         fighter_database((0.8,), n_store_modes=0)
     with pytest.raises(InputError, match="^g_struct: "):
         Options(g_struct=1.0).check()
+    assert Options().g_struct == 0.02   # seed 001's structural damping
 
 
 def test_damping_threshold_default_and_check():

@@ -3,7 +3,8 @@
 Built-in fighter, default catalog, doublet-lattice GAFs at Mach 0.8 and 0.9 (matched points),
 24 points per path, 8 aerodynamic states, by default 16 coupled modes of 48 aircraft and 6 store
 modes (the default job's basis before the mode-count study, that of the first recorded figures;
-``--basis 32:96:12``, the job's default now, writes its own RESULTS.md section), on N
+``--basis 32:96:12 --g-struct 0.02``, the job's defaults now, write their own RESULTS.md
+section), on N
 configurations spread evenly over the catalog's enumeration order. For each method of
 :data:`jaxelastic.sweep.engine.METHODS` ("state-space": roots of one minimum-state fit per
 Mach; "g", "pk": the tabulated GAF, point by point on the matched path), in this process:
@@ -27,7 +28,7 @@ does not take part in the choice of the default.
 
 Run:  python benchmarks/clearance_methods.py [--configs 32] [--chunk 8] [--repeats 1]
       [--cases 2] [--tol 0.005] [--methods state-space,state-space/uniform,g,pk]
-      [--basis 16:48:6] [--save FILE.npz] [--write] [--small]
+      [--basis 16:48:6] [--g-struct 0] [--save FILE.npz] [--write] [--small]
 """
 
 from __future__ import annotations
@@ -82,6 +83,9 @@ def main() -> None:
     ap.add_argument("--basis", default=RECORDED_BASIS,
                     help="n_modes:n_aircraft:n_store_modes of the coupled basis (default "
                          f"{RECORDED_BASIS}, the basis of the first recorded figures)")
+    ap.add_argument("--g-struct", type=float, default=0.0,
+                    help="structural damping of every coupled mode (default 0, that of the "
+                         "first recorded figures; the job's default is 0.02)")
     ap.add_argument("--save", help="write every variant's step-3 results to this .npz")
     ap.add_argument("--write", action="store_true", help="record in benchmarks/RESULTS.md")
     ap.add_argument("--small", action="store_true",
@@ -97,11 +101,11 @@ def main() -> None:
         ap.error(str(e).replace("--bases", "--basis"))
     if a.small:
         opt = Options(n_points=8, n_modes=8, n_aircraft=48, n_store_modes=6, n_states=4,
-                      g_struct=0.0)
+                      g_struct=a.g_struct)
         a.configs, a.chunk, a.repeats, a.cases = 4, 4, 1, 1
     else:
         opt = Options(n_modes=n_modes, n_aircraft=n_aircraft, n_store_modes=n_store_modes,
-                      g_struct=0.0)
+                      g_struct=a.g_struct)
     db = fighter_database(opt.machs, n_aircraft=opt.n_aircraft, n_store_modes=opt.n_store_modes)
     conds = opt.conditions()
     pick = np.unique(np.linspace(0, len(db.configs) - 1, a.configs).round().astype(int))
@@ -180,13 +184,14 @@ def main() -> None:
         f"Command: `python benchmarks/clearance_methods.py --configs {a.configs} --chunk "
         f"{a.chunk} --repeats {a.repeats} --cases {a.cases} --tol {a.tol:g} --methods "
         f"{','.join(variants)}" + (" --small" if a.small else "")
-        + ("" if a.basis == RECORDED_BASIS else f" --basis {a.basis}") + " --write`",
+        + ("" if a.basis == RECORDED_BASIS else f" --basis {a.basis}")
+        + (f" --g-struct {a.g_struct:g}" if a.g_struct else "") + " --write`",
         "",
         f"{n} configurations (every {len(db.configs) // max(n - 1, 1)}th of the "
         f"{len(db.configs)} in enumeration order) x Mach {', '.join(f'{m:g}' for m in opt.machs)} "
         f"matched points, {opt.n_points} points per path, {opt.n_modes} coupled modes "
         f"(of {opt.n_aircraft} aircraft and {opt.n_store_modes} store modes), "
-        f"{opt.n_states} aerodynamic states (state-space; fits physically weighted, "
+        f"{opt.n_states} aerodynamic states, structural damping {opt.g_struct:g} (state-space; fits physically weighted, "
         f"`{UNIFORM}`: uniformly weighted), chunks of {a.chunk}; one process, "
         f"methods interleaved chunk by chunk, {a.repeats} pass(es), fastest kept.",
         "",
@@ -235,7 +240,8 @@ def main() -> None:
         from results_file import write_section
 
         title = "Clearance: method per step (benchmarks/clearance_methods.py)"
-        write_section(title + ("" if a.basis == RECORDED_BASIS else f", basis {a.basis}"), body)
+        write_section(title + ("" if a.basis == RECORDED_BASIS else f", basis {a.basis}")
+                      + (f", structural damping g = {a.g_struct:g}" if a.g_struct else ""), body)
 
 
 if __name__ == "__main__":

@@ -117,8 +117,10 @@ def test_small_mode_runs_both_jobs_and_compares_them(tmp_path, capsys):
     lines = body.splitlines()
     cost = [ln for ln in lines if ln.startswith(("| 6 : 18 : 3 |", "| 8 : 24 : 4 |"))]
     assert len(cost) == 2 and all(ln.count("|") == 9 and " - |" not in ln for ln in cost)
-    margin = [ln for ln in lines if ln.startswith("| 6 | ")]   # the one screening basis
-    assert len(margin) == 1 and margin[0].count("|") == 10
+    # the one screening basis: its rows of the margin table and of the damping table (read
+    # from the jobs' sweep.h5)
+    rows = [ln for ln in lines if ln.startswith("| 6 | ")]
+    assert sorted(ln.count("|") for ln in rows) == [5, 10]
     assert "--small --bases 6:18:3 8:24:4 --limit 16" in body
 
 

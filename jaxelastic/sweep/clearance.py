@@ -43,7 +43,8 @@ import numpy as np
 from jaxelastic.flutter.crossing import DETECTION_TOL
 from jaxelastic.structure.coupling import (AircraftModes, couple, coupled_modes,
                                            store_catalog)
-from jaxelastic.sweep.engine import DEFAULT_METHOD, check_method
+from jaxelastic.sweep.engine import (DEFAULT_METHOD, check_method,
+                                     check_structural_damping)
 from jaxelastic.sweep.envelope import FIGHTER_ENVELOPE, Condition, Envelope, conditions
 from jaxelastic.sweep.stores import (EMPTY, Catalog, Configurations, enumerate_configurations,
                                      load_catalog, store_database)
@@ -190,9 +191,7 @@ class Options:
         if int(self.n_critical) != self.n_critical or self.n_critical < 1:
             raise InputError(f"n_critical: expected a positive integer, got {self.n_critical!r}")
         name = {**BASIS_FIELDS, "g_struct": "g_struct", **(labels or {})}
-        if not (np.isfinite(self.g_struct) and 0 <= self.g_struct < 1):
-            raise InputError(f"{name['g_struct']}: expected a structural damping 0 <= g < 1, "
-                             f"got {self.g_struct!r}")
+        check_structural_damping(self.g_struct, name["g_struct"])
         for f in BASIS_FIELDS:
             _positive(name[f], getattr(self, f))
         if self.n_modes > self.n_aircraft:

@@ -134,6 +134,14 @@ def check_method(method: str, field: str = "method") -> str:
     return method
 
 
+def check_structural_damping(g: float, field: str = "g_struct") -> float:
+    """``g`` if it is a hysteretic damping coefficient ``0 <= g < 1``, else
+    :class:`InputError` naming ``field``."""
+    if not 0 <= g < 1:   # NaN fails it too
+        raise InputError(f"{field}: expected a structural damping 0 <= g < 1, got {g!r}")
+    return g
+
+
 def check_fit_weights(weights: str, field: str = "fit_weights") -> str:
     """``weights`` if it is one of :data:`FIT_WEIGHTS`, else :class:`InputError` naming
     ``field``."""
@@ -286,8 +294,7 @@ def sweep_model(aircraft: AircraftModes, catalog: StoreCatalog, k: np.ndarray,
         raise InputError(f"n_modes: expected 1..{n_A}, got {n_modes}")
     if not f_min >= 0:
         raise InputError(f"f_min: expected a frequency >= 0 Hz, got {f_min!r}")
-    if not 0 <= g_struct < 1:
-        raise InputError(f"g_struct: expected a damping coefficient in [0, 1), got {g_struct!r}")
+    check_structural_damping(g_struct)
     table = coupling_table(aircraft, catalog)
     fits = []
     for j, q in enumerate(Q if method == STATE_SPACE else []):

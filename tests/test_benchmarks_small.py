@@ -23,8 +23,8 @@ SMALL = [
 
 
 @pytest.mark.parametrize("script, flag", SMALL, ids=[s for s, _ in SMALL])
-def test_small_mode_runs(script, flag):
+def test_small_mode_runs(script, flag, smoke_env):
     proc = subprocess.run([sys.executable, os.path.join(ROOT, script), flag], cwd=ROOT,
-                          capture_output=True, text=True, timeout=900)
+                          capture_output=True, text=True, timeout=900, env=smoke_env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.strip()

@@ -11,10 +11,10 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def test_clearance_optimisation_example_small(tmp_path):
+def test_clearance_optimisation_example_small(tmp_path, smoke_env):
     script = os.path.join(ROOT, "examples", "clearance_optimisation.py")
     proc = subprocess.run([sys.executable, script, "--small", "--out", str(tmp_path)],
-                          cwd=ROOT, capture_output=True, text=True, timeout=900)
+                          cwd=ROOT, capture_output=True, text=True, timeout=900, env=smoke_env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     s = json.loads((tmp_path / "result.json").read_text())
     (d,) = s["design"]

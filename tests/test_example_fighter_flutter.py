@@ -8,8 +8,8 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def test_fighter_flutter_example_small(tmp_path):
-    env = dict(os.environ, JAXELASTIC_CACHE=str(tmp_path))
+def test_fighter_flutter_example_small(tmp_path, smoke_env):
+    env = dict(smoke_env, JAXELASTIC_CACHE=str(tmp_path))
     proc = subprocess.run([sys.executable, os.path.join(ROOT, "examples", "fighter_flutter.py"), "--small"],
                           cwd=ROOT, capture_output=True, text=True, timeout=900, env=env)
     assert proc.returncode == 0, proc.stderr[-2000:]

@@ -26,11 +26,11 @@ def test_flutter_suppression_small(tmp_path, suppression, capsys):
     assert "closed loop: p-k V_f" in capsys.readouterr().out
 
 
-def test_fighter_csas_small(tmp_path):
+def test_fighter_csas_small(tmp_path, smoke_env):
     png = tmp_path / "envelope.png"
     proc = subprocess.run([sys.executable, os.path.join(ROOT, "examples", "fighter_csas.py"),
                            "--small", "--json", "--plot", str(png)], cwd=ROOT, capture_output=True,
-                          text=True, timeout=1500)
+                          text=True, timeout=1500, env=smoke_env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     out = json.loads(proc.stdout)
     assert out["notches"] and out["envelope_margin_db"] >= 6.0

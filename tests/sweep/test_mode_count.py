@@ -99,9 +99,10 @@ def test_bad_basis_names_the_option(text):
     assert mc.parse_basis("16:48:6") == (16, 48, 6)
 
 
-def test_small_mode_runs_both_jobs_and_compares_them(tmp_path, capsys):
-    """Structure only, not figures. About 2 minutes on the 2-core machine: each of the two jobs
-    spends most of its minute compiling its pipeline, whatever its size."""
+def test_small_mode_runs_both_jobs_and_compares_them(tmp_path, capsys, smoke_env):
+    """Structure only, not figures. Each of the two jobs spends most of its time compiling its
+    pipeline, whatever its size: about 2 minutes with the default compiler settings, about one
+    with the smoke settings of ``smoke_env`` (docs/testing.md)."""
     body = mc.main(["--small", "--out", str(tmp_path)])
     progress = re.findall(r"^basis \((\d+), (\d+), (\d+)\): \{'wall_s'",
                           capsys.readouterr().out, re.M)

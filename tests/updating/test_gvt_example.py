@@ -8,9 +8,10 @@ import sys
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def test_gvt_updating_example_small():
+def test_gvt_updating_example_small(smoke_env):
     proc = subprocess.run([sys.executable, os.path.join(ROOT, "examples", "gvt_updating.py"),
-                           "--small"], cwd=ROOT, capture_output=True, text=True, timeout=900)
+                           "--small"], cwd=ROOT, capture_output=True, text=True, timeout=900,
+                          env=smoke_env)
     assert proc.returncode == 0, proc.stderr[-2000:]
     doc = json.loads(proc.stdout.splitlines()[-1])
     assert doc["converged"] is True

@@ -2,6 +2,7 @@
 bound on compiled programs per worker, and the smoke environment of the small-mode runs."""
 
 import os
+import pathlib
 import subprocess
 import sys
 
@@ -9,18 +10,26 @@ import jax
 import jax.numpy as jnp
 import pytest
 
-from conftest import FAST_COMPILE, _mapped_regions, _module_fixture_names
+CONFTEST = str(pathlib.Path(__file__).with_name("conftest.py"))
+
+
+@pytest.fixture
+def suite(request):
+    """tests/conftest.py as pytest loaded it (``import conftest`` would find whichever
+    conftest.py comes first on sys.path, tests/sweep's in a full run)."""
+    return next(p for p in request.config.pluginmanager.get_plugins()
+                if getattr(p, "__file__", None) == CONFTEST)
 
 
 def module(item):
     return item.module.__name__
 
 
-def test_each_half_ends_with_fixture_free_tests_and_modules_stay_together(request):
+def test_each_half_ends_with_fixture_free_tests_and_modules_stay_together(request, suite):
     items = request.session.items
     if len(items) < 100:
         pytest.skip("only meaningful for the whole suite's collection")
-    has_fixture = {module(i) for i in items if _module_fixture_names(i)}
+    has_fixture = {module(i) for i in items if suite._module_fixture_names(i)}
     half = len(items) // 2
     for part in (items[:half], items[half:]):
         flags = [module(i) in has_fixture for i in part]
@@ -37,7 +46,7 @@ def test_each_half_ends_with_fixture_free_tests_and_modules_stay_together(reques
             last = m
 
 
-def test_compiled_programs_hold_mappings_until_the_caches_are_cleared():
+def test_compiled_programs_hold_mappings_until_the_caches_are_cleared(suite):
     """The mechanism behind ``bounded_compiled_programs``: each executable holds mappings
     while a jit cache keeps it; ``jax.clear_caches`` releases them."""
     if not os.path.exists("/proc/self/maps"):
@@ -48,21 +57,21 @@ def test_compiled_programs_hold_mappings_until_the_caches_are_cleared():
           for i in range(41)]
     fs.pop()(jnp.eye(3)).block_until_ready()
     jax.clear_caches()
-    before = _mapped_regions()
+    before = suite._mapped_regions()
     for f in fs:
         f(jnp.eye(3)).block_until_ready()
-    held = _mapped_regions()
+    held = suite._mapped_regions()
     jax.clear_caches()
     assert held - before > 40 * 15
-    assert _mapped_regions() - before < 40        # released with the wrappers still alive
+    assert suite._mapped_regions() - before < 40        # released with the wrappers still alive
     assert all(f(jnp.eye(3)).shape == (3, 3) for f in fs[:2])   # and they compile again
 
 
-def test_smoke_env_reaches_the_child_and_not_this_process(smoke_env, fast_compile_flags):
+def test_smoke_env_reaches_the_child_and_not_this_process(smoke_env, fast_compile_flags, suite):
     assert smoke_env["XLA_FLAGS"].endswith(fast_compile_flags)
     assert os.environ["XLA_FLAGS"] == smoke_env["XLA_FLAGS"]
     out = subprocess.run([sys.executable, "-c", "import os; print(os.environ['XLA_FLAGS'])"],
                          env=smoke_env, capture_output=True, text=True, check=True).stdout
-    assert FAST_COMPILE in out or not fast_compile_flags
+    assert suite.FAST_COMPILE in out or not fast_compile_flags
     # this process's backend already existed: the smoke fixture created it before the change
     assert jax.devices()

@@ -18,6 +18,8 @@ SMALL = [
     ("benchmarks/bench_sensitivity.py", "--small"),
     # also checks the NumPy loop of the engine's steps against the engine (exits non-zero)
     ("benchmarks/bench_clearance.py", "--small"),
+    # the three flutter methods and the uniform-fit variant, interleaved, with step 6
+    ("benchmarks/clearance_methods.py", "--small"),
     ("examples/store_coupling.py", "--small"),
 ]
 

@@ -4,7 +4,9 @@ worker keeps (``bounded_compiled_programs``).
 
 No persistent compilation cache: with it (every executable cached, two xdist workers) a worker
 aborted inside JAX's cache write (``compilation_cache.put_executable_and_time``, Fatal Python
-error: Aborted) during a clean-clone run of the suite, so it was taken out again.
+error: Aborted) during a clean-clone run of the suite, so it was taken out again. That abort
+has the signature of the mapping limit ``bounded_compiled_programs`` now guards; the cache
+was not tried again in a full run (it saved 12 % on tests/flutter, docs/testing.md).
 """
 
 import gc

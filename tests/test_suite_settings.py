@@ -67,11 +67,11 @@ def test_compiled_programs_hold_mappings_until_the_caches_are_cleared(suite):
     assert all(f(jnp.eye(3)).shape == (3, 3) for f in fs[:2])   # and they compile again
 
 
-def test_smoke_env_reaches_the_child_and_not_this_process(smoke_env, fast_compile_flags, suite):
+def test_smoke_env_reaches_the_child(smoke_env, fast_compile_flags, suite):
+    """What reaches a child process. That this process's backend keeps the default settings
+    rests on ``smoke_env`` creating it first; XLA exposes no flag values to check it by."""
     assert smoke_env["XLA_FLAGS"].endswith(fast_compile_flags)
     assert os.environ["XLA_FLAGS"] == smoke_env["XLA_FLAGS"]
     out = subprocess.run([sys.executable, "-c", "import os; print(os.environ['XLA_FLAGS'])"],
                          env=smoke_env, capture_output=True, text=True, check=True).stdout
     assert suite.FAST_COMPILE in out or not fast_compile_flags
-    # this process's backend already existed: the smoke fixture created it before the change
-    assert jax.devices()
